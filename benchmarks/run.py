@@ -21,8 +21,12 @@ What is measured
   log(time) against log(N), and the time per right-hand-side evaluation and
   per Jacobian evaluation (from the integrators' own timers; for the baseline
   its rhs timed directly, and its finite-difference Jacobian = n_state rhs).
-* JIT: CVODES with CasADi's JIT (gcc -O1) on the relax scene, compile time
-  and run time.
+* Methods: ``cvodes`` is ``simulate``'s default (``jit="auto"``) once the
+  model's compiled rhs is on disk (the benchmark compiles it first, into an
+  empty folder, and reports the compile time); ``cvodes-vm`` is the same
+  integration on CasADi's virtual machine (``jit=False``); ``idas`` the sparse
+  DAE.  The engines' repeats run in batches between the one-thread baseline's
+  repeats, so that load on the shared machine falls on both sides of a ratio.
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ import json
 import os
 import platform
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
@@ -56,7 +61,17 @@ except ImportError:  # pragma: no cover - declared in the bench extra
 
 HERE = Path(__file__).resolve().parent
 REF_RTOL, REF_ATOL = 1e-12, 1e-14
-ENGINES = ("cvodes", "idas")
+#: methods of the CasADi engines: "cvodes" is simulate's default (jit="auto", which runs the compiled rhs once
+#: the model's library is on disk: the benchmark compiles it first and reports the compile time), "cvodes-vm" the
+#: same integration on CasADi's virtual machine (jit=False), "idas" the sparse DAE
+ENGINES = ("cvodes", "cvodes-vm", "idas")
+
+
+def _engine_args(method):
+    """simulate keyword arguments of a benchmark method name."""
+    if method == "cvodes-vm":
+        return {"method": "cvodes", "jit": False}
+    return {"method": method}
 
 
 class _Threads:
@@ -89,8 +104,11 @@ def _drive_of(scene, model):
 def _integrator(scene, method):
     """The cached integrator of a scene (after a simulate call) and its CasADi stats."""
     model = nc.build_model(scene.filament, actuated=scene.name == "flagellum")
-    integ, _ = sim_module._get_integrator(model, _drive_of(scene, model), scene.t, scene.rtol, scene.atol, {},
-                                          method=method)
+    kwargs = _engine_args(method)
+    engine = kwargs.pop("method")
+    options = sim_module._check_options(kwargs, engine)  # simulate's options, hence its cache key
+    integ, _ = sim_module._get_integrator(model, _drive_of(scene, model), scene.t, scene.rtol, scene.atol, options,
+                                          method=engine)
     return integ
 
 
@@ -99,16 +117,31 @@ def _integrator(scene, method):
 MIN_TOTAL, MAX_REPEATS = 0.5, 25
 
 
-def run_engine(scene, method, repeats):
-    """Median wall time of ``simulate`` (build excluded) and the statistics of the last run."""
-    traj = nc.simulate(scene.filament, scene.theta0, scene.t, rtol=scene.rtol, atol=scene.atol,
-                       drive=scene.drive, method=method)  # warm-up: builds and caches
-    walls = []
-    while len(walls) < repeats or (sum(walls) < MIN_TOTAL and len(walls) < MAX_REPEATS):
-        start = time.perf_counter()
-        traj = nc.simulate(scene.filament, scene.theta0, scene.t, rtol=scene.rtol, atol=scene.atol,
-                           drive=scene.drive, method=method)
-        walls.append(time.perf_counter() - start)
+def _simulate(scene, method):
+    return nc.simulate(scene.filament, scene.theta0, scene.t, rtol=scene.rtol, atol=scene.atol,
+                       drive=scene.drive, **_engine_args(method))
+
+
+def compile_model(scene):
+    """Compile the scene's rhs (simulate with jit=True) unless its library is on disk; the seconds it took."""
+    start = time.perf_counter()
+    nc.simulate(scene.filament, scene.theta0, scene.t[:2], rtol=scene.rtol, atol=scene.atol, drive=scene.drive,
+                jit=True)
+    return time.perf_counter() - start
+
+
+def run_engine(scene, method, repeats, walls=None):
+    """Median wall time of ``simulate`` (build excluded) and the statistics of the last run.
+
+    With ``walls`` (times measured already, e.g. interleaved with the baseline) no new repeats are run.
+    """
+    traj = _simulate(scene, method)  # warm-up: builds and caches (and gives the final state)
+    if walls is None:
+        walls = []
+        while len(walls) < repeats or (sum(walls) < MIN_TOTAL and len(walls) < MAX_REPEATS):
+            start = time.perf_counter()
+            traj = _simulate(scene, method)
+            walls.append(time.perf_counter() - start)
     st = _integrator(scene, method).stats()
     per_rhs = st["t_wall_daeF"] / max(st["nfevals"], 1)
     per_jac = st["t_wall_jacF"] / max(st["n_call_jacF"], 1)
@@ -126,12 +159,13 @@ BASELINE_BUDGET = 20.0
 STOP_FACTOR = 2.0
 
 
-def run_base(scene, repeats, threads, stop_after=None):
+def run_base(scene, repeats, threads, stop_after=None, between=None):
     """Median wall time of the baseline with ``threads`` BLAS threads (None: default).
 
     Repeats stop early once they have taken :data:`BASELINE_BUDGET` seconds; ``repeats`` in the result says how
     many runs the median is over.  With ``stop_after`` a run is abandoned after that many seconds (status
-    ``"stopped"``, wall time a lower bound).
+    ``"stopped"``, wall time a lower bound).  ``between()`` is called after each run (the CasADi engines'
+    repeats, interleaved with the baseline's so that a burst of load on the shared machine hits both).
     """
     f = scene.filament
     X0 = nc.initial_state(f, scene.theta0)
@@ -142,6 +176,8 @@ def run_base(scene, repeats, threads, stop_after=None):
                               base_angle=scene.base_angle, stop_after=stop_after)
             res = run_baseline(rhs, X0, scene.t, scene.rtol, scene.atol)
             walls.append(res.wall_time)
+            if between is not None:
+                between()
             if sum(walls) > BASELINE_BUDGET or res.stopped:
                 break
         rhs = BaselineRhs(f.N, f.L, f.E, f.c_par, f.c_perp, f.base, base_torque=scene.base_torque,
@@ -191,7 +227,7 @@ def measure_build(N_values, log):
     for N in N_values:
         for name in SCENES:
             scene = make_scene(name, N)
-            for method in ENGINES:
+            for method in ("cvodes", "idas"):
                 clear_caches()
                 start = time.perf_counter()
                 traj = nc.simulate(scene.filament, scene.theta0, scene.t, rtol=scene.rtol, atol=scene.atol,
@@ -201,10 +237,14 @@ def measure_build(N_values, log):
                 traj2 = nc.simulate(scene.filament, scene.theta0, scene.t, rtol=scene.rtol, atol=scene.atol,
                                     drive=scene.drive, method=method)
                 second = time.perf_counter() - start
-                rows.append({"N": N, "scene": name, "method": method, "build": traj.stats.build_time,
-                             "first_call": first, "second_build": traj2.stats.build_time, "second_call": second})
+                row = {"N": N, "scene": name, "method": method, "build": traj.stats.build_time,
+                       "first_call": first, "second_build": traj2.stats.build_time, "second_call": second,
+                       "compile": None}
+                if method == "cvodes":
+                    row["compile"] = compile_model(scene)  # the benchmark's own empty library folder
+                rows.append(row)
                 log(f"build N={N} {name} {method}: build {traj.stats.build_time:.3f} s, cached "
-                    f"{traj2.stats.build_time:.3f} s")
+                    f"{traj2.stats.build_time:.3f} s, compile {_fmt(row['compile'])} s")
     return rows
 
 
@@ -213,7 +253,10 @@ def measure_scenes(N_values, repeats, log, threads_casadi=1):
     for N in N_values:
         for name in SCENES:
             scene = make_scene(name, N)
-            results = {"baseline-1thread": run_base(scene, repeats, 1)}
+            compile_model(scene)  # no-op when the build table compiled it already
+            walls = interleave(scene, repeats, threads_casadi)
+            results = {"baseline-1thread": run_base(scene, repeats, 1, between=walls.batch)}
+            walls.top_up()
             # the default-thread run is abandoned once it is certainly the slower one (measured 10-30x slower
             # than one thread at N = 160 on 2 cores: minutes per run)
             stop = max(5.0, STOP_FACTOR * results["baseline-1thread"]["wall"])
@@ -223,7 +266,7 @@ def measure_scenes(N_values, repeats, log, threads_casadi=1):
                 for r in results.values():
                     r["error"] = float(np.max(np.abs(r.pop("X") - ref)))
                 for m in ENGINES:
-                    results[m] = run_engine(scene, m, repeats)
+                    results[m] = run_engine(scene, m, repeats, walls=walls.walls[m])
                     results[m]["error"] = float(np.max(np.abs(results[m].pop("X") - ref)))
                 # CVODES at matched accuracy: the largest tolerances rtol/2^k, atol/2^k (k <= 4) whose final
                 # error is no worse than the faster baseline's
@@ -246,22 +289,65 @@ def measure_scenes(N_values, repeats, log, threads_casadi=1):
     return rows
 
 
+class interleave:
+    """Repeats of every CasADi engine on a scene, run in batches between the baseline's repeats.
+
+    ``batch()`` runs one batch of each method (sized so that the batches of all rounds reach about
+    :data:`MIN_TOTAL` seconds per method); ``top_up()`` runs more until every method has ``repeats`` runs and
+    :data:`MIN_TOTAL` seconds (a baseline stopped early by its budget leaves fewer rounds); ``walls[m]``.
+    """
+
+    def __init__(self, scene, repeats, threads):
+        self.scene, self.repeats, self.threads = scene, repeats, threads
+        self.walls = {m: [] for m in ENGINES}
+        self.size = {}
+        with _Threads(threads):
+            for m in ENGINES:
+                _simulate(scene, m)  # warm-up: build and cache
+                start = time.perf_counter()
+                _simulate(scene, m)
+                one = time.perf_counter() - start
+                self.size[m] = int(min(max(1, np.ceil(MIN_TOTAL / repeats / one)), max(1, MAX_REPEATS // repeats)))
+
+    def _run(self, m):
+        start = time.perf_counter()
+        _simulate(self.scene, m)
+        self.walls[m].append(time.perf_counter() - start)
+
+    def batch(self):
+        with _Threads(self.threads):
+            for m in ENGINES:
+                for _ in range(self.size[m]):
+                    self._run(m)
+
+    def top_up(self):
+        with _Threads(self.threads):
+            for m in ENGINES:
+                w = self.walls[m]
+                while len(w) < self.repeats or (sum(w) < MIN_TOTAL and len(w) < MAX_REPEATS):
+                    self._run(m)
+
+
 def measure_sweep(N_values, N_baseline_max, repeats, log):
     rows = []
     for N in N_values:
         scene = make_scene("relax", N)
-        with _Threads(1):
-            for method in ENGINES:
-                r = run_engine(scene, method, repeats)
-                r.pop("X")
-                rows.append({"N": N, "method": method, **r})
-                log(f"sweep N={N} {method}: {r['wall']:.4f} s, rhs {r['per_rhs'] * 1e6:.1f} us, "
-                    f"jac {r['per_jac'] * 1e6:.1f} us")
+        compile_seconds = compile_model(scene)
+        log(f"sweep N={N}: compiled the rhs in {compile_seconds:.2f} s")
+        walls = interleave(scene, repeats, 1)
         if N <= N_baseline_max:
-            r = run_base(scene, repeats, 1)
+            r = run_base(scene, repeats, 1, between=walls.batch)
             r.pop("X")
             rows.append({"N": N, "method": "baseline-1thread", **r})
             log(f"sweep N={N} baseline-1thread: {r['wall']:.4f} s")
+        walls.top_up()
+        with _Threads(1):
+            for method in ENGINES:
+                r = run_engine(scene, method, repeats, walls=walls.walls[method])
+                r.pop("X")
+                rows.append({"N": N, "method": method, **r, "compile": compile_seconds if method == "cvodes" else None})
+                log(f"sweep N={N} {method}: {r['wall']:.4f} s, rhs {r['per_rhs'] * 1e6:.1f} us, "
+                    f"jac {r['per_jac'] * 1e6:.1f} us")
     return rows
 
 
@@ -271,35 +357,6 @@ def fitted_exponent(rows, method, key="wall"):
         return float("nan")
     N, y = np.array(pts, dtype=float).T
     return float(np.polyfit(np.log(N), np.log(y), 1)[0])
-
-
-def measure_jit(N_values, repeats, log):
-    """CVODES on relax with the model and integrator JIT-compiled (gcc -O1) against the interpreted one."""
-    rows = []
-    for N in N_values:
-        scene = make_scene("relax", N)
-        model = nc.build_model(scene.filament)
-        X0 = nc.initial_state(scene.filament, scene.theta0)
-        with _Threads(1):
-            for jit in (False, True):
-                start = time.perf_counter()
-                X, t, p, ode = sim_module._ode_function(model, _drive_of(scene, model))
-                opts = {"reltol": scene.rtol, "abstol": scene.atol, "linear_solver": "lapacklu",
-                        "max_num_steps": 100000}
-                if jit:
-                    opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}})
-                dae = sim_module._dae_function({"x": X, "t": t, "p": p, "ode": ode})
-                integ = ca.integrator("bench_jit", "cvodes", dae, float(scene.t[0]), list(scene.t), opts)
-                integ(x0=X0)  # JIT compiles lazily on the first call: count it as build
-                build = time.perf_counter() - start
-                walls = []
-                for _ in range(repeats):
-                    start = time.perf_counter()
-                    integ(x0=X0)
-                    walls.append(time.perf_counter() - start)
-                rows.append({"N": N, "jit": jit, "build": build, "wall": statistics.median(walls)})
-                log(f"jit N={N} jit={jit}: build+compile {build:.2f} s, run {statistics.median(walls):.4f} s")
-    return rows
 
 
 # -- report -----------------------------------------------------------------------------------------
@@ -318,7 +375,7 @@ def write_figure(sweep, path):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    for method, marker in (("cvodes", "o"), ("idas", "s"), ("baseline-1thread", "^")):
+    for method, marker in (("cvodes", "o"), ("cvodes-vm", "x"), ("idas", "s"), ("baseline-1thread", "^")):
         pts = sorted((r["N"], r["wall"]) for r in sweep if r["method"] == method)
         if pts:
             N, w = zip(*pts)
@@ -361,11 +418,16 @@ def write_readme(res, path, command):
                      f"{r['error']:.1e} | {_fmt(r['nsteps'])} | {r['nfev']} | {r['njev']} | {r['nlu']} | "
                      f"{r['status']} |")
     lines += ["", "## Build time (model + integrator), from empty caches and again (cache hit)", "",
-              "| N | scene | method | build (s) | first call incl. run (s) | build on 2nd call (s) | 2nd call (s) |",
-              "|---|---|---|---|---|---|---|"]
+              "Build: model and integrator, from empty caches (simulate's default jit=\"auto\" runs a new model on "
+              "CasADi's virtual machine, so no compilation is in it). Compile: the rhs compiled to C once, into "
+              "an empty library folder (`simulate(..., jit=True)`, a 2-point run included); later processes load "
+              "the library instead.", "",
+              "| N | scene | method | build (s) | first call incl. run (s) | build on 2nd call (s) | 2nd call (s) | "
+              "compile (s) |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in res["build"]:
         lines.append(f"| {r['N']} | {r['scene']} | {r['method']} | {r['build']:.3f} | {r['first_call']:.3f} | "
-                     f"{r['second_build']:.3f} | {r['second_call']:.3f} |")
+                     f"{r['second_build']:.3f} | {r['second_call']:.3f} | {_fmt(r.get('compile'), 2)} |")
     lines += ["", "## N sweep on relax (1 BLAS thread)", "",
               "Fitted exponents of wall time against N (least squares on log-log): " +
               ", ".join(f"{m} {res['exponents'][m]:.2f}" for m in res["exponents"]) +
@@ -374,20 +436,17 @@ def write_readme(res, path, command):
               "n_call_jacF; the Jacobian excludes its LU); baseline rhs timed directly, its finite-difference "
               "Jacobian costs n_state rhs.",
               "", "![wall time vs N](wall_time_vs_N.png)", "",
-              "| N | method | wall (s) | steps | njev | per rhs (us) | per Jacobian (us) |",
-              "|---|---|---|---|---|---|---|"]
+              "| N | method | wall (s) | speed-up | steps | njev | per rhs (us) | per Jacobian (us) | compile (s) |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    base_wall = {r["N"]: r["wall"] for r in res["sweep"] if r["method"] == "baseline-1thread"}
     for r in sorted(res["sweep"], key=lambda r: (r["method"], r["N"])):
-        lines.append(f"| {r['N']} | {r['method']} | {_fmt(r['wall'])} | {_fmt(r['nsteps'])} | {r['njev']} | "
-                     f"{r['per_rhs'] * 1e6:.1f} | {r['per_jac'] * 1e6:.1f} |")
+        speedup = f"{base_wall[r['N']] / r['wall']:.1f}" if r["N"] in base_wall else "-"
+        lines.append(f"| {r['N']} | {r['method']} | {_fmt(r['wall'])} | {speedup} | {_fmt(r['nsteps'])} | "
+                     f"{r['njev']} | {r['per_rhs'] * 1e6:.1f} | {r['per_jac'] * 1e6:.1f} | "
+                     f"{_fmt(r.get('compile'), 2)} |")
     lines += ["", "Exponents of the per-evaluation times: " +
               ", ".join(f"{m} rhs {res['eval_exponents'][m][0]:.2f} / Jacobian {res['eval_exponents'][m][1]:.2f}"
                         for m in res["eval_exponents"]), ""]
-    if res["jit"]:
-        lines += ["## JIT (CasADi `jit`, gcc -O1) on relax, CVODES", "",
-                  "| N | jit | build incl. compile (s) | run (s) |", "|---|---|---|---|"]
-        for r in res["jit"]:
-            lines.append(f"| {r['N']} | {r['jit']} | {r['build']:.2f} | {_fmt(r['wall'])} |")
-        lines.append("")
     lines.append(f"Total benchmark time: {res['total_time']:.0f} s.")
     path.write_text("\n".join(lines) + "\n")
 
@@ -402,11 +461,14 @@ def main(argv=None):
         parser.error("--repeats must be >= 1")
     repeats = args.repeats or (1 if args.quick else 3)
     if args.quick:
-        scene_N, build_N, sweep_N, base_max, jit_N = [10], [10], [8, 16], 16, []
+        scene_N, build_N, sweep_N, base_max = [10], [10], [8, 16], 16
     else:
-        scene_N, build_N, sweep_N, base_max, jit_N = [40, 160], [40, 160], [20, 40, 80, 160, 320], 160, [40]
+        scene_N, build_N, sweep_N, base_max = [40, 160], [40, 160], [20, 40, 80, 160, 320], 160
     args.out.mkdir(parents=True, exist_ok=True)
     start_all = time.perf_counter()
+    # compile into an empty library folder: the compile times reported are real, not cache hits
+    os.environ["NLINK_CASADI_CACHE"] = tempfile.mkdtemp(prefix="nlink-bench-")
+    os.environ.pop("NLINK_CASADI_JIT", None)
 
     def log(msg):
         print(f"[{time.perf_counter() - start_all:7.1f} s] {msg}", flush=True)
@@ -428,12 +490,11 @@ def main(argv=None):
     res["scenes"] = measure_scenes(scene_N, repeats, log)
     res["sweep"] = measure_sweep(sweep_N, base_max, repeats, log)
     res["sweep_N"], res["sweep_baseline_max"] = sweep_N, base_max
-    methods = ("cvodes", "idas", "baseline-1thread")
+    methods = ("cvodes", "cvodes-vm", "idas", "baseline-1thread")
     res["exponents"] = {m: fitted_exponent(res["sweep"], m) for m in methods}
     res["eval_exponents"] = {
         m: (fitted_exponent(res["sweep"], m, "per_rhs"), fitted_exponent(res["sweep"], m, "per_jac")) for m in methods
     }
-    res["jit"] = measure_jit(jit_N, repeats, log)
     res["total_time"] = time.perf_counter() - start_all
     command = "python -m benchmarks.run" + (" --quick" if args.quick else "")
     write_figure(res["sweep"], args.out / "wall_time_vs_N.png")

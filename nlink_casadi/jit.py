@@ -2,17 +2,29 @@
 
 ``simulate(..., jit=True)`` replaces the CasADi virtual-machine evaluation of
 ``rhs`` by a compiled shared library (CasADi code generation, the sparse LDL^T
-included, then ``cc -O1``).  The Jacobian stays the model's exact
-implicit-function Jacobian (``rhs``'s custom Jacobian), evaluated as before:
-the generated C of the dense Jacobian was measured slower than CasADi's own
-evaluation at N = 160.
+included, then ``cc -O1``).  The compiled code performs the same floating-point
+operations in the same order: its results, and therefore whole trajectories,
+are bitwise identical to the virtual machine's (a test checks it).  The
+Jacobian stays the model's exact implicit-function Jacobian (``rhs``'s custom
+Jacobian), evaluated by CasADi: its generated C was measured no faster at
+N = 160, for twice the compilation time.
 
 The compiled library is keyed by a SHA-256 of the serialized ``rhs`` Function,
 the CasADi version and the compiler flags, and kept in ``$NLINK_CASADI_CACHE``
 (default ``~/.cache/nlink_casadi``): a second process, or a second session,
-loads it without compiling.  Measured on the ``relax`` benchmark scene (2 cores,
-1 BLAS thread): N = 40 13.7 ms -> 7.3 ms per run for 0.45 s of compilation;
-N = 160 0.168 s -> 0.154 s (the Jacobian dominates there) for 2.6 s.
+loads it without compiling.
+
+``jit="auto"`` (the default of :func:`nlink_casadi.simulate`) compiles only
+when it pays: it uses a library already on disk, and otherwise runs on the
+virtual machine until the integrations of that model in this process have
+taken as long as its compilation is estimated to take
+(:func:`compile_estimate`), then compiles.  A model run once or twice never
+waits for the compiler; a model run many times (sweeps, optimisation
+replays, long runs) spends at most about twice the time it would with the
+best choice made in advance.  Measured on the ``relax`` benchmark scene
+(2 cores, 1 BLAS thread, benchmarks/README.md): the rhs evaluation is 2-3x
+faster compiled, the whole run 1.2-1.4x, for 0.45 s of compilation at N = 40
+and 2.2-2.5 s at N = 160.
 """
 
 from __future__ import annotations
@@ -23,10 +35,12 @@ import pathlib
 import shutil
 import subprocess
 import tempfile
+import weakref
 
 import casadi as ca
 
-__all__ = ["compiled_rhs", "cache_dir", "CFLAGS"]
+__all__ = ["compiled_rhs", "cache_dir", "compiler_available", "resolve_jit", "use_compiled", "compile_estimate",
+           "library_ready", "record_run_time", "CFLAGS"]
 
 #: Flags of the C compiler (-O1: -O3 compiled several times slower for the same speed on these models).
 CFLAGS = ("-O1", "-shared", "-fPIC")
@@ -37,20 +51,77 @@ def cache_dir() -> pathlib.Path:
     return pathlib.Path(os.environ.get("NLINK_CASADI_CACHE", pathlib.Path.home() / ".cache" / "nlink_casadi"))
 
 
+def _find_compiler():
+    cc = os.environ.get("CC")
+    if cc:
+        return shutil.which(cc) or (cc if os.path.isfile(cc) else None)
+    return shutil.which("cc") or shutil.which("gcc")
+
+
 def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    cc = _find_compiler()
     if not cc:
-        raise RuntimeError("jit=True needs a C compiler: none found (set CC, or install gcc)")
+        raise RuntimeError("jit=True needs a C compiler: none found (set CC, or install gcc; or pass jit=False)")
     return cc
 
 
-def _library(fn: ca.Function) -> pathlib.Path:
-    """Compile ``fn`` (with everything it calls) into a shared library, or find it in the cache."""
+def compiler_available() -> bool:
+    """Whether a C compiler was found (``$CC``, else ``cc`` or ``gcc`` on the PATH)."""
+    return _find_compiler() is not None
+
+
+#: Values of the ``jit`` option and of the environment variable ``NLINK_CASADI_JIT``.
+_JIT_WORDS = {"0": False, "false": False, "no": False, "1": True, "true": True, "yes": True, "auto": "auto"}
+
+
+def _setting(value):
+    """True, False or "auto": the ``jit`` option after the environment variable ``NLINK_CASADI_JIT``."""
+    if isinstance(value, bool):
+        return value
+    if not isinstance(value, str) or value != "auto":
+        raise TypeError(f"jit must be True, False or 'auto', got {value!r}")
+    word = os.environ.get("NLINK_CASADI_JIT", "auto").strip().lower()
+    if word not in _JIT_WORDS:
+        raise ValueError(f"NLINK_CASADI_JIT must be 0, 1 or auto, got {os.environ['NLINK_CASADI_JIT']!r}")
+    return _JIT_WORDS[word]
+
+
+def resolve_jit(value) -> bool | str:
+    """Check the ``jit`` option of :func:`nlink_casadi.simulate`: True, False or "auto".
+
+    Parameters
+    ----------
+    value : bool or "auto"
+        ``"auto"`` takes the environment variable ``NLINK_CASADI_JIT``
+        (``0``, ``1`` or ``auto``; default ``auto``).
+
+    Returns
+    -------
+    bool or "auto"
+        ``"auto"`` is decided per model and run by :func:`use_compiled`.
+
+    Raises
+    ------
+    TypeError
+        When ``value`` is neither a bool nor ``"auto"``.
+    ValueError
+        When ``NLINK_CASADI_JIT`` holds another word.
+    """
+    return _setting(value)
+
+
+def _library_path(fn: ca.Function) -> pathlib.Path:
     digest = hashlib.sha256(
         "\n".join([ca.__version__, " ".join(CFLAGS), fn.serialize()]).encode()
     ).hexdigest()[:24]
-    folder = cache_dir()
-    lib = folder / f"nlink_{digest}.so"
+    return cache_dir() / f"nlink_{digest}.so"
+
+
+def _library(fn: ca.Function, lib: pathlib.Path | None = None) -> pathlib.Path:
+    """Compile ``fn`` (with everything it calls) into a shared library, or find it in the cache."""
+    lib = _library_path(fn) if lib is None else lib
+    folder = lib.parent
+    digest = lib.stem[len("nlink_"):]
     if lib.exists():
         return lib
     folder.mkdir(parents=True, exist_ok=True)
@@ -83,10 +154,70 @@ def compiled_rhs(model) -> ca.Function:
     key = "rhs_jit"
     if key not in model._cache:
         rhs = model.rhs.function
-        external = ca.external(rhs.name(), str(_library(rhs)))
+        external = ca.external(rhs.name(), str(_library(rhs, _model_library_path(model))))
         args = model.symbols()
         model._cache[key] = ca.Function(
             rhs.name(), args, [external(*args)], rhs.name_in(), rhs.name_out(),
             {"custom_jacobian": rhs.jacobian(), "jac_penalty": 0, "never_inline": True},
         )
     return model._cache[key]
+
+
+# -- the "auto" policy --------------------------------------------------------------------------------
+#: Seconds of compilation per SX instruction of the rhs (gcc -O1), fitted on this project's machine:
+#: 0.45 s for 3.3e3 instructions (N = 40), 2.2-2.5 s for 1.3e4 (N = 160).
+SECONDS_PER_INSTRUCTION = 1.8e-4
+
+
+#: per model: the library path of each cache folder (its digest costs a serialization) and the tally of
+#: integration seconds; kept beside the model, not in its cache of built Functions
+_BOOKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _books(model) -> dict:
+    if model not in _BOOKS:
+        _BOOKS[model] = {"libraries": {}, "seconds": 0.0}
+    return _BOOKS[model]
+
+
+def _model_library_path(model) -> pathlib.Path:
+    """Where the model's compiled rhs lives (or would live); the digest is computed once per model."""
+    libraries = _books(model)["libraries"]
+    folder = str(cache_dir())
+    if folder not in libraries:
+        libraries[folder] = _library_path(model.rhs.function)
+    return libraries[folder]
+
+
+def library_ready(model) -> bool:
+    """Whether the compiled rhs of ``model`` is already in the cache folder (no compilation needed)."""
+    return _model_library_path(model).exists()
+
+
+def compile_estimate(model) -> float:
+    """Estimated seconds to compile the model's rhs: :data:`SECONDS_PER_INSTRUCTION` per SX instruction."""
+    fS, fpost, _ = model._local()
+    return SECONDS_PER_INSTRUCTION * (fS.n_instructions() + fpost.n_instructions())
+
+
+def record_run_time(model, seconds: float) -> None:
+    """Add ``seconds`` of integration to the model's tally (what ``jit="auto"`` weighs against compiling)."""
+    _books(model)["seconds"] += float(seconds)
+
+
+def use_compiled(model, value="auto") -> bool:
+    """Whether a run of ``model`` should use the compiled rhs under the ``jit`` option ``value``.
+
+    ``True`` and ``False`` are obeyed (``True`` compiles if needed).  ``"auto"``
+    (after :func:`resolve_jit`'s environment variable): the compiled rhs
+    when its library is on disk, or when the integrations recorded by
+    :func:`record_run_time` for this model have reached
+    :func:`compile_estimate`; the virtual machine otherwise, and always when
+    no C compiler is found.
+    """
+    setting = _setting(value)
+    if setting == "auto":
+        if not compiler_available():
+            return False
+        return library_ready(model) or _books(model)["seconds"] >= compile_estimate(model)
+    return setting

@@ -19,6 +19,7 @@ import time as _time
 import numpy as np
 
 from .filament import Filament
+from .jit import record_run_time
 from .simulate import Drive, IntegratorStats, _get_integrator, _integrate_chunked, _prepare, _short_error
 from .trajectory import Trajectory
 
@@ -209,6 +210,7 @@ def simulate_chunked(filament: Filament, theta0, t, r1=(0.0, 0.0), rtol: float =
                 states.extend(xf[:, 1:].T)
                 x = xf[:, -1]
                 stats = stats + IntegratorStats.from_casadi(integ.stats(), _time.perf_counter() - start, build)
+                record_run_time(model, _time.perf_counter() - start)  # jit="auto" may compile for the next chunk
                 bar.update(sub[-1] - t[0], f"t = {sub[-1]:.4g}")
                 if callback is not None:
                     callback(len(states), len(t), float(sub[-1]))

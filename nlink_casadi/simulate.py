@@ -35,7 +35,7 @@ CVODES_OPTIONS = (
     "linear_solver", "newton_scheme", "nonlin_conv_coeff", "step0", "scale_abstol",
     "disable_internal_warnings", "linear_multistep_method", "max_krylov", "stop_at_end",
     "second_order_correction", "nonlinear_solver_iteration",
-    "jit",  # nlink_casadi's own: evaluate rhs by compiled C, cached on disk (nlink_casadi.jit); default False
+    "jit",  # nlink_casadi's own: rhs by compiled C, cached on disk (nlink_casadi.jit); default "auto"
 )
 
 _STAT_KEYS = ("nsteps", "nfevals", "n_call_jacF", "nlinsetups", "netfails", "nncfails", "nniters")
@@ -167,9 +167,12 @@ def _check_options(options, method="cvodes"):
             m = difflib.get_close_matches(k, valid, n=1)
             hints.append(f"{k!r}" + (f" (did you mean {m[0]!r}?)" if m else ""))
         raise TypeError(f"unknown {method.upper()} option(s) {', '.join(hints)}; valid options: {', '.join(valid)}")
-    if "jit" in options and not isinstance(options["jit"], bool):
-        raise TypeError(f"jit must be True or False, got {options['jit']!r}")
-    return dict(options)
+    options = dict(options)
+    if method == "cvodes":
+        from .jit import resolve_jit
+
+        options["jit"] = resolve_jit(options.get("jit", "auto"))  # checked; decided per run (use_compiled)
+    return options
 
 
 def initial_state(filament: Filament, theta0, r1=(0.0, 0.0)) -> np.ndarray:
@@ -297,6 +300,12 @@ def _get_integrator(model, drive, grid, rtol, atol, options, *, unit_dt=None, un
     output times with the same relative spacing.
     """
     unit = unit_dt is not None
+    if method == "cvodes":
+        from .jit import use_compiled
+
+        # the cache key holds the decision (compiled or not), not the option: an "auto" model that starts
+        # compiling gets a new integrator, with bitwise the same results
+        options = {**options, "jit": use_compiled(model, options.get("jit", "auto"))}
     if unit and any(k in options for k in _TIME_OPTIONS):
         options = {k: (v / unit_dt if k in _TIME_OPTIONS else v) for k, v in options.items()}
     key = _integrator_key(model, drive, grid, rtol, atol, options, unit=unit, unit_grid=unit_grid, method=method,
@@ -308,7 +317,7 @@ def _get_integrator(model, drive, grid, rtol, atol, options, *, unit_dt=None, un
     if method == "idas":
         integ = _build_idas(model, drive, grid, rtol, atol, options, unit_dt, unit_grid)
         return _cache_integrator(key, integ), _time.perf_counter() - t_start
-    X, t, p, ode = _ode_function(model, drive, jit=bool(options.get("jit", False)))
+    X, t, p, ode = _ode_function(model, drive, jit=options["jit"])
     options = {k: v for k, v in options.items() if k != "jit"}
     # nonlin_conv_coeff 0.01 (CVODES default 0.1): the tighter Newton test cost nothing measurable on the
     # benchmark scenes and, on the large-amplitude clamped drive at N = 160, took 498 steps instead of 797 with
@@ -519,10 +528,15 @@ def simulate(filament: Filament, theta0, t, r1=(0.0, 0.0), rtol: float = 1e-8, a
     **options
         CVODES options (see :data:`CVODES_OPTIONS`), e.g. ``max_num_steps``;
         for ``method="idas"`` see :data:`nlink_casadi.engines.IDAS_OPTIONS`.
-        ``jit=True`` evaluates the right-hand side by compiled C code, built
-        once per model with the system C compiler and cached on disk
-        (:mod:`nlink_casadi.jit`; about 2x faster per run at N = 40 for 0.45 s
-        of compilation the first time).
+        ``jit`` (True, False or ``"auto"``, the default): evaluate the
+        right-hand side by compiled C code, built once per model with the
+        system C compiler and cached on disk (:mod:`nlink_casadi.jit`).
+        ``"auto"`` compiles when a C compiler is found (``$CC``, ``cc`` or
+        ``gcc``) and otherwise uses CasADi's virtual machine; the environment
+        variable ``NLINK_CASADI_JIT`` (``0``, ``1`` or ``auto``) changes this
+        default.  The first run of a model pays the compilation (about 0.5 s
+        at N = 40 and 2.5 s at N = 160); later runs, and later processes,
+        load the library (benchmarks/README.md).
 
     Returns
     -------
@@ -537,6 +551,10 @@ def simulate(filament: Filament, theta0, t, r1=(0.0, 0.0), rtol: float = 1e-8, a
     model, drive, t, r1, rtol, atol, options, x0 = _prepare(filament, theta0, t, r1, rtol, atol, base_angle, drive,
                                                             actuated, torque, options, method)
     states, stats, status, message = _run(model, drive, t, x0, rtol, atol, options, method)
+    if method == "cvodes":
+        from .jit import record_run_time
+
+        record_run_time(model, stats.wall_time)
     n = states.shape[0]
     traj = Trajectory(model=model, drive=drive, t=t[:n], states=states, r1_base=r1, status=status,
                       message=message, stats=stats, rtol=rtol, atol=atol, t_requested=t)

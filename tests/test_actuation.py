@@ -177,16 +177,17 @@ def test_sampled_torque_replays_a_control_and_reuses_the_integrator():
     def control(s):
         return np.outer(np.cos(omega * s), np.linspace(1.0, 0.2, 8))
 
-    ref = nc.simulate(f, np.zeros(8), t, torque=lambda s: np.cos(omega * s) * np.linspace(1.0, 0.2, 8))
+    # jit=False throughout: under jit="auto" the model may start running compiled code (a new integrator)
+    ref = nc.simulate(f, np.zeros(8), t, torque=lambda s: np.cos(omega * s) * np.linspace(1.0, 0.2, 8), jit=False)
     errors = []
     for n in (41, 81):
         ts = np.linspace(0, 0.4, n)
-        traj = nc.simulate(f, np.zeros(8), t, torque=sampled_torque(f, ts, control(ts), "cubic"))
+        traj = nc.simulate(f, np.zeros(8), t, torque=sampled_torque(f, ts, control(ts), "cubic"), jit=False)
         errors.append(np.max(np.abs(traj.theta - ref.theta)))
     # cubic spline interpolation error O(dt^4) (dt^2 near the natural ends): halving dt divides it by >= 4
     assert errors[1] < errors[0] / 3.5, errors
     assert errors[1] < 1e-4 * np.max(np.abs(ref.theta))
-    new = nc.simulate(f, np.zeros(8), t, torque=sampled_torque(f, ts, 2 * control(ts), "cubic"))
+    new = nc.simulate(f, np.zeros(8), t, torque=sampled_torque(f, ts, 2 * control(ts), "cubic"), jit=False)
     assert new.stats.build_time == 0.0  # new sample values, same sample times: the integrator is reused
     assert np.max(np.abs(new.theta - 2 * traj.theta)) > 1e-6  # it is nonlinear, but the replay ran
 

@@ -38,9 +38,15 @@ def test_quick_benchmark_writes_its_report(tmp_path):
     assert (tmp_path / "wall_time_vs_N.png").stat().st_size > 1000
     assert "| relax | 10 | cvodes |" in text and "| clamped-drive | 10 | baseline-default |" in text
     methods = {r["method"] for r in res["scenes"]}
-    assert {"cvodes", "idas", "baseline-1thread", "baseline-default"} <= methods
-    assert all(m.startswith("cvodes tol/") for m in methods - {"cvodes", "idas", "baseline-1thread",
-                                                                 "baseline-default"})
+    engines = {"cvodes", "cvodes-vm", "idas", "baseline-1thread", "baseline-default"}
+    assert engines <= methods
+    assert all(m.startswith("cvodes tol/") for m in methods - engines)
+    # the default run used the compiled rhs, the vm run the virtual machine: the same steps, bitwise
+    by = {(r["scene"], r["method"]): r for r in res["scenes"]}
+    for scene in ("relax", "flagellum", "clamped-drive"):
+        assert by[scene, "cvodes"]["nsteps"] == by[scene, "cvodes-vm"]["nsteps"]
+        assert by[scene, "cvodes"]["error"] == by[scene, "cvodes-vm"]["error"]
+    assert all(r["compile"] > 0 for r in res["build"] if r["method"] == "cvodes")
     # every method solved every scene, and to the tolerance of the run (rtol 1e-6: global error below 1e3 rtol)
     assert all(r["status"] == 0 and r["error"] < 1e-3 for r in res["scenes"])
     assert all(r["second_build"] == 0.0 for r in res["build"])  # the second call is a cache hit
