@@ -46,6 +46,7 @@ import casadi as ca
 import numpy as np
 
 import nlink_casadi as nc
+from nlink_casadi.jit import library_ready
 from nlink_casadi.model import _build_cached
 
 from .baseline import BaselineRhs, run_baseline
@@ -177,7 +178,7 @@ def run_base(scene, repeats, threads, stop_after=None, between=None):
             res = run_baseline(rhs, X0, scene.t, scene.rtol, scene.atol)
             walls.append(res.wall_time)
             if between is not None:
-                between()
+                between(res)
             if sum(walls) > BASELINE_BUDGET or res.stopped:
                 break
         rhs = BaselineRhs(f.N, f.L, f.E, f.c_par, f.c_perp, f.base, base_torque=scene.base_torque,
@@ -249,38 +250,34 @@ def measure_build(N_values, log):
 
 
 def measure_scenes(N_values, repeats, log, threads_casadi=1):
+    """Every scene at every N: the baselines, the engines and CVODES at matched accuracy (``cvodes tol/k``).
+
+    The engines' repeats, matched-accuracy run included, are interleaved with the one-thread baseline's.  The
+    matched-accuracy factor k is chosen against the one-thread baseline's final error (the default-thread
+    baseline, the same algorithm, has the same error, or none when it was stopped).
+    """
     rows = []
     for N in N_values:
         for name in SCENES:
             scene = make_scene(name, N)
             compile_model(scene)  # no-op when the build table compiled it already
-            walls = interleave(scene, repeats, threads_casadi)
+            with _Threads(threads_casadi):
+                ref = reference(scene)
+            walls = interleave(scene, repeats, threads_casadi, ref=ref)
             results = {"baseline-1thread": run_base(scene, repeats, 1, between=walls.batch)}
             walls.top_up()
             # the default-thread run is abandoned once it is certainly the slower one (measured 10-30x slower
             # than one thread at N = 160 on 2 cores: minutes per run)
             stop = max(5.0, STOP_FACTOR * results["baseline-1thread"]["wall"])
             results["baseline-default"] = run_base(scene, repeats, None, stop_after=stop)
+            for r in results.values():
+                r["error"] = float(np.max(np.abs(r.pop("X") - ref)))
             with _Threads(threads_casadi):
-                ref = reference(scene)
-                for r in results.values():
-                    r["error"] = float(np.max(np.abs(r.pop("X") - ref)))
-                for m in ENGINES:
-                    results[m] = run_engine(scene, m, repeats, walls=walls.walls[m])
-                    results[m]["error"] = float(np.max(np.abs(results[m].pop("X") - ref)))
-                # CVODES at matched accuracy: the largest tolerances rtol/2^k, atol/2^k (k <= 4) whose final
-                # error is no worse than the faster baseline's
-                base_ok = [r for k, r in results.items() if k.startswith("baseline") and r["status"] == 0]
-                best_base = min(base_ok, key=lambda r: r["wall"])
-                factor = 1
-                while results["cvodes"]["error"] > best_base["error"] and factor < 16:
-                    factor *= 2
-                    tight = dataclasses.replace(scene, rtol=scene.rtol / factor, atol=scene.atol / factor)
-                    r = run_engine(tight, "cvodes", repeats)
-                    r["error"] = float(np.max(np.abs(r.pop("X") - ref)))
-                    results[f"cvodes tol/{factor}"] = r
-                    if r["error"] <= best_base["error"]:
-                        break
+                for label, (variant, m) in walls.methods.items():
+                    results[label] = run_engine(variant, m, repeats, walls=walls.walls[label])
+                    results[label]["error"] = float(np.max(np.abs(results[label].pop("X") - ref)))
+            base_ok = [r for k, r in results.items() if k.startswith("baseline") and r["status"] == 0]
+            best_base = min(base_ok, key=lambda r: r["wall"])
             for method, r in results.items():
                 r["speedup"] = best_base["wall"] / r["wall"]
                 rows.append({"N": N, "scene": name, "method": method, **r})
@@ -292,48 +289,73 @@ def measure_scenes(N_values, repeats, log, threads_casadi=1):
 class interleave:
     """Repeats of every CasADi engine on a scene, run in batches between the baseline's repeats.
 
-    ``batch()`` runs one batch of each method (sized so that the batches of all rounds reach about
-    :data:`MIN_TOTAL` seconds per method); ``top_up()`` runs more until every method has ``repeats`` runs and
-    :data:`MIN_TOTAL` seconds (a baseline stopped early by its budget leaves fewer rounds); ``walls[m]``.
+    ``batch(baseline_result)`` runs one batch of each method (sized so that the batches of all rounds reach
+    about :data:`MIN_TOTAL` seconds per method); ``top_up()`` runs more until every method has ``repeats`` runs
+    and :data:`MIN_TOTAL` seconds (a baseline stopped early by its budget leaves fewer rounds).  ``walls[label]``
+    and ``methods[label] = (scene, method)``.  With ``ref`` (the reference final state), the first batch also
+    adds CVODES at matched accuracy: ``cvodes tol/k`` for the first k = 2, 4, 8, 16 whose final error is no
+    worse than that baseline run's, when CVODES's at the scene's tolerance is worse.
     """
 
-    def __init__(self, scene, repeats, threads):
-        self.scene, self.repeats, self.threads = scene, repeats, threads
-        self.walls = {m: [] for m in ENGINES}
-        self.size = {}
-        with _Threads(threads):
-            for m in ENGINES:
-                _simulate(scene, m)  # warm-up: build and cache
-                start = time.perf_counter()
-                _simulate(scene, m)
-                one = time.perf_counter() - start
-                self.size[m] = int(min(max(1, np.ceil(MIN_TOTAL / repeats / one)), max(1, MAX_REPEATS // repeats)))
+    def __init__(self, scene, repeats, threads, ref=None):
+        self.scene, self.repeats, self.threads, self.ref = scene, repeats, threads, ref
+        self.methods, self.walls, self.size = {}, {}, {}
+        for m in ENGINES:
+            self._add(m, scene, m)
 
-    def _run(self, m):
-        start = time.perf_counter()
-        _simulate(self.scene, m)
-        self.walls[m].append(time.perf_counter() - start)
-
-    def batch(self):
+    def _add(self, label, scene, method):
         with _Threads(self.threads):
-            for m in ENGINES:
-                for _ in range(self.size[m]):
-                    self._run(m)
+            traj = _simulate(scene, method)  # warm-up: build and cache
+            start = time.perf_counter()
+            _simulate(scene, method)
+            one = time.perf_counter() - start
+        self.methods[label] = (scene, method)
+        self.walls[label] = []
+        self.size[label] = int(min(max(1, np.ceil(MIN_TOTAL / self.repeats / one)),
+                                   max(1, MAX_REPEATS // self.repeats)))
+        return traj
+
+    def _error(self, traj):
+        return float(np.max(np.abs(traj.X[-1] - self.ref)))
+
+    def _match_accuracy(self, baseline_error):
+        with _Threads(self.threads):
+            if self._error(_simulate(self.scene, "cvodes")) <= baseline_error:
+                return
+            for factor in (2, 4, 8, 16):
+                tight = dataclasses.replace(self.scene, rtol=self.scene.rtol / factor, atol=self.scene.atol / factor)
+                traj = self._add(f"cvodes tol/{factor}", tight, "cvodes")
+                if self._error(traj) <= baseline_error:
+                    return
+
+    def _run(self, label):
+        scene, method = self.methods[label]
+        start = time.perf_counter()
+        _simulate(scene, method)
+        self.walls[label].append(time.perf_counter() - start)
+
+    def batch(self, baseline=None):
+        if self.ref is not None and baseline is not None and not any("tol/" in k for k in self.methods):
+            if baseline.success:
+                self._match_accuracy(float(np.max(np.abs(baseline.X[-1] - self.ref))))
+        with _Threads(self.threads):
+            for label in list(self.methods):
+                for _ in range(self.size[label]):
+                    self._run(label)
 
     def top_up(self):
         with _Threads(self.threads):
-            for m in ENGINES:
-                w = self.walls[m]
+            for label, w in self.walls.items():
                 while len(w) < self.repeats or (sum(w) < MIN_TOTAL and len(w) < MAX_REPEATS):
-                    self._run(m)
+                    self._run(label)
 
 
 def measure_sweep(N_values, N_baseline_max, repeats, log):
     rows = []
     for N in N_values:
         scene = make_scene("relax", N)
-        compile_seconds = compile_model(scene)
-        log(f"sweep N={N}: compiled the rhs in {compile_seconds:.2f} s")
+        compile_seconds = None if library_ready(nc.build_model(scene.filament)) else compile_model(scene)
+        log(f"sweep N={N}: compiled the rhs in {_fmt(compile_seconds)} s")
         walls = interleave(scene, repeats, 1)
         if N <= N_baseline_max:
             r = run_base(scene, repeats, 1, between=walls.batch)
@@ -342,7 +364,7 @@ def measure_sweep(N_values, N_baseline_max, repeats, log):
             log(f"sweep N={N} baseline-1thread: {r['wall']:.4f} s")
         walls.top_up()
         with _Threads(1):
-            for method in ENGINES:
+            for method in walls.methods:
                 r = run_engine(scene, method, repeats, walls=walls.walls[method])
                 r.pop("X")
                 rows.append({"N": N, "method": method, **r, "compile": compile_seconds if method == "cvodes" else None})

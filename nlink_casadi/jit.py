@@ -29,6 +29,7 @@ and 2.2-2.5 s at N = 160.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import pathlib
@@ -52,10 +53,15 @@ def cache_dir() -> pathlib.Path:
 
 
 def _find_compiler():
-    cc = os.environ.get("CC")
+    return _lookup_compiler(os.environ.get("CC"), os.environ.get("PATH"))
+
+
+@functools.lru_cache(maxsize=8)
+def _lookup_compiler(cc, path):
+    """The compiler for given $CC and $PATH (cached: every simulate call asks)."""
     if cc:
-        return shutil.which(cc) or (cc if os.path.isfile(cc) else None)
-    return shutil.which("cc") or shutil.which("gcc")
+        return shutil.which(cc, path=path) or (cc if os.path.isfile(cc) else None)
+    return shutil.which("cc", path=path) or shutil.which("gcc", path=path)
 
 
 def _compiler() -> str:
@@ -191,7 +197,14 @@ def _model_library_path(model) -> pathlib.Path:
 
 def library_ready(model) -> bool:
     """Whether the compiled rhs of ``model`` is already in the cache folder (no compilation needed)."""
-    return _model_library_path(model).exists()
+    books = _books(model)
+    lib = _model_library_path(model)
+    if lib in books.setdefault("ready", set()):
+        return True
+    if lib.exists():
+        books["ready"].add(lib)  # a library once there stays (only ever replaced atomically)
+        return True
+    return False
 
 
 def compile_estimate(model) -> float:

@@ -300,6 +300,7 @@ def _get_integrator(model, drive, grid, rtol, atol, options, *, unit_dt=None, un
     output times with the same relative spacing.
     """
     unit = unit_dt is not None
+    t_start = _time.perf_counter()  # the decision below builds the model's rhs (its digest): part of the build
     if method == "cvodes":
         from .jit import use_compiled
 
@@ -313,7 +314,6 @@ def _get_integrator(model, drive, grid, rtol, atol, options, *, unit_dt=None, un
     if key in _INTEGRATOR_CACHE:
         _INTEGRATOR_CACHE.move_to_end(key)
         return _INTEGRATOR_CACHE[key], 0.0
-    t_start = _time.perf_counter()
     if method == "idas":
         integ = _build_idas(model, drive, grid, rtol, atol, options, unit_dt, unit_grid)
         return _cache_integrator(key, integ), _time.perf_counter() - t_start
@@ -530,13 +530,15 @@ def simulate(filament: Filament, theta0, t, r1=(0.0, 0.0), rtol: float = 1e-8, a
         for ``method="idas"`` see :data:`nlink_casadi.engines.IDAS_OPTIONS`.
         ``jit`` (True, False or ``"auto"``, the default): evaluate the
         right-hand side by compiled C code, built once per model with the
-        system C compiler and cached on disk (:mod:`nlink_casadi.jit`).
-        ``"auto"`` compiles when a C compiler is found (``$CC``, ``cc`` or
-        ``gcc``) and otherwise uses CasADi's virtual machine; the environment
-        variable ``NLINK_CASADI_JIT`` (``0``, ``1`` or ``auto``) changes this
-        default.  The first run of a model pays the compilation (about 0.5 s
-        at N = 40 and 2.5 s at N = 160); later runs, and later processes,
-        load the library (benchmarks/README.md).
+        system C compiler and cached on disk (:mod:`nlink_casadi.jit`); the
+        results are bitwise those of CasADi's virtual machine.  ``True``
+        compiles now (about 0.5 s at N = 40 and 3 s at N = 160, once per model
+        and machine).  ``"auto"`` uses a compiled library already on disk,
+        and otherwise compiles only once this process's runs of the model
+        have taken about as long as compiling it would (never without a C
+        compiler: ``$CC``, ``cc`` or ``gcc``).  The environment variable
+        ``NLINK_CASADI_JIT`` (``0``, ``1`` or ``auto``) sets what ``"auto"``
+        means.
 
     Returns
     -------

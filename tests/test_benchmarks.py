@@ -50,3 +50,24 @@ def test_quick_benchmark_writes_its_report(tmp_path):
     # every method solved every scene, and to the tolerance of the run (rtol 1e-6: global error below 1e3 rtol)
     assert all(r["status"] == 0 and r["error"] < 1e-3 for r in res["scenes"])
     assert all(r["second_build"] == 0.0 for r in res["build"])  # the second call is a cache hit
+
+
+def test_matched_accuracy_adds_the_first_tighter_cvodes_run_that_is_no_worse():
+    from benchmarks.run import _simulate, interleave, reference
+
+    scene = make_scene("relax", 6)
+    ref = reference(scene)
+    walls = interleave(scene, 1, 1, ref=ref)
+
+    def error(variant):
+        return float(np.max(np.abs(_simulate(variant, "cvodes").X[-1] - ref)))
+
+    target = error(scene) / 3  # as if the baseline had been 3x more accurate than CVODES at the same tolerance
+    walls._match_accuracy(target)
+    added = [k for k in walls.methods if k.startswith("cvodes tol/")]
+    assert added and added[0] == "cvodes tol/2"
+    errors = [error(walls.methods[k][0]) for k in added]
+    assert all(e > target for e in errors[:-1])  # every tighter run before the last was still worse
+    assert errors[-1] <= target or added[-1] == "cvodes tol/16"
+    walls.batch()
+    assert all(len(w) >= 1 for w in walls.walls.values())  # the added run is timed with the others
