@@ -2,7 +2,7 @@
 
 One command, every method in one process, one after the other::
 
-    python -m benchmarks.run            # full run (about 10 minutes on 2 cores), writes benchmarks/README.md
+    python -m benchmarks.run            # full run (about 5 minutes on 2 cores), writes benchmarks/README.md
     python -m benchmarks.run --quick    # smoke run in a few seconds (small N, one repeat)
 
 Writes ``README.md`` (tables), ``wall_time_vs_N.png`` (log-log figure) and
@@ -476,12 +476,12 @@ def write_readme(res, path, command):
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke run: small N, one repeat (a few seconds)")
-    parser.add_argument("--repeats", type=int, default=None, help="repeats per timing (default 3, quick 1)")
+    parser.add_argument("--repeats", type=int, default=None, help="repeats per timing (default 5, quick 1)")
     parser.add_argument("--out", type=Path, default=HERE, help="output directory (default: benchmarks/)")
     args = parser.parse_args(argv)
     if args.repeats is not None and args.repeats < 1:
         parser.error("--repeats must be >= 1")
-    repeats = args.repeats or (1 if args.quick else 3)
+    repeats = args.repeats or (1 if args.quick else 5)
     if args.quick:
         scene_N, build_N, sweep_N, base_max = [10], [10], [8, 16], 16
     else:

@@ -21,10 +21,10 @@ taken as long as its compilation is estimated to take
 (:func:`compile_estimate`), then compiles.  A model run once or twice never
 waits for the compiler; a model run many times (sweeps, optimisation
 replays, long runs) spends at most about twice the time it would with the
-best choice made in advance.  Measured on the ``relax`` benchmark scene
-(2 cores, 1 BLAS thread, benchmarks/README.md): the rhs evaluation is 2-3x
-faster compiled, the whole run 1.2-1.4x, for 0.45 s of compilation at N = 40
-and 2.2-2.5 s at N = 160.
+best choice made in advance.  Measured by ``python -m benchmarks.run`` (2
+cores, 1 BLAS thread, benchmarks/README.md): the rhs evaluation is 1.6-2.4x
+faster compiled (N = 20 to 320), a whole relax run 1.6x at N = 40 and 1.1x at
+N = 160, for 0.4-0.5 s of compilation at N = 40 and 3-4 s at N = 160.
 """
 
 from __future__ import annotations
@@ -171,7 +171,7 @@ def compiled_rhs(model) -> ca.Function:
 
 # -- the "auto" policy --------------------------------------------------------------------------------
 #: Seconds of compilation per SX instruction of the rhs (gcc -O1), fitted on this project's machine:
-#: 0.45 s for 3.3e3 instructions (N = 40), 2.2-2.5 s for 1.3e4 (N = 160).
+#: 0.4-0.5 s for 3.3e3 instructions (N = 40), 2.2-3.3 s for 1.3e4 (N = 160).
 SECONDS_PER_INSTRUCTION = 1.8e-4
 
 
