@@ -67,7 +67,8 @@ def _lookup_compiler(cc, path):
 def _compiler() -> str:
     cc = _find_compiler()
     if not cc:
-        raise RuntimeError("jit=True needs a C compiler: none found (set CC, or install gcc; or pass jit=False)")
+        raise RuntimeError("compiling the right-hand side needs a C compiler: none found (set CC, or install "
+                           "gcc; or pass jit=False)")
     return cc
 
 
@@ -140,7 +141,9 @@ def _library(fn: ca.Function, lib: pathlib.Path | None = None) -> pathlib.Path:
         proc = subprocess.run([_compiler(), *CFLAGS, "-o", str(built), str(pathlib.Path(tmp) / source), "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
-            raise RuntimeError(f"jit=True: compiling {source} failed: {proc.stderr.strip()[-500:]}")
+            raise RuntimeError(f"compiling the right-hand side ({source}, with {' '.join(CFLAGS)}) failed: "
+                               f"{proc.stderr.strip()[-500:]}; pass jit=False, or set NLINK_CASADI_JIT=0, to run "
+                               "on CasADi's virtual machine")
         os.replace(built, lib)  # atomic: concurrent processes see a whole library or none
     return lib
 

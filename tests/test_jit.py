@@ -88,3 +88,15 @@ def test_environment_variable_sets_the_default(tmp_path, monkeypatch):
     monkeypatch.setenv("NLINK_CASADI_JIT", "sometimes")
     with pytest.raises(ValueError, match="NLINK_CASADI_JIT must be 0, 1 or auto"):
         nc.simulate(nc.Filament(5, base="pinned", E=0.7), np.zeros(5), [0, 1e-3])
+
+
+def test_a_failing_compiler_is_reported_with_the_way_out(tmp_path, monkeypatch):
+    if shutil.which("false") is None:
+        pytest.skip("no 'false' command")
+    monkeypatch.setenv("NLINK_CASADI_CACHE", str(tmp_path))
+    monkeypatch.setenv("CC", "false")  # a "compiler" that always fails
+    f = nc.Filament(5, base="free", E=0.9)
+    with pytest.raises(RuntimeError, match="compiling the right-hand side .* failed.*jit=False"):
+        nc.simulate(f, nc.half_circle(f), [0, 1e-3], jit=True)
+    assert not list(tmp_path.glob("nlink_*.so"))
+    assert nc.simulate(f, nc.half_circle(f), [0, 1e-3], jit=False).success
