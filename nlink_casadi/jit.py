@@ -6,8 +6,8 @@ included, then ``cc -O1``).  The compiled code performs the same floating-point
 operations in the same order: its results, and therefore whole trajectories,
 are bitwise identical to the virtual machine's (a test checks it).  The
 Jacobian stays the model's exact implicit-function Jacobian (``rhs``'s custom
-Jacobian), evaluated by CasADi: its generated C was measured no faster at
-N = 160, for twice the compilation time.
+Jacobian), evaluated by CasADi: its generated C was measured 6 % faster at
+N = 40 and no faster at N = 80 and 160, for twice the compilation time.
 
 The compiled library is keyed by a SHA-256 of the serialized ``rhs`` Function,
 the CasADi version and the compiler flags, and kept in ``$NLINK_CASADI_CACHE``
