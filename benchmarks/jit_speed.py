@@ -1,4 +1,4 @@
-"""simulate(..., jit=True) against the default evaluation and the numpy/scipy baseline, in one run.
+"""simulate(..., jit=True) against jit=False (CasADi's virtual machine) and the numpy/scipy baseline, in one run.
 
 Run:  python -m benchmarks.jit_speed [--N 40 160] [--repeats 9]
 Prints a markdown table: medians of repeated runs of every scene, 1 BLAS thread (threadpoolctl for numpy,
