@@ -263,7 +263,7 @@ def measure_scenes(N_values, repeats, log, threads_casadi=1):
             compile_model(scene)  # no-op when the build table compiled it already
             with _Threads(threads_casadi):
                 ref = reference(scene)
-            walls = interleave(scene, repeats, threads_casadi, ref=ref)
+            walls = Interleaved(scene, repeats, threads_casadi, ref=ref)
             results = {"baseline-1thread": run_base(scene, repeats, 1, between=walls.batch)}
             walls.top_up()
             # the default-thread run is abandoned once it is certainly the slower one (measured 10-30x slower
@@ -286,7 +286,7 @@ def measure_scenes(N_values, repeats, log, threads_casadi=1):
     return rows
 
 
-class interleave:
+class Interleaved:
     """Repeats of every CasADi engine on a scene, run in batches between the baseline's repeats.
 
     ``batch(baseline_result)`` runs one batch of each method (sized so that the batches of all rounds reach
@@ -356,7 +356,7 @@ def measure_sweep(N_values, N_baseline_max, repeats, log):
         scene = make_scene("relax", N)
         compile_seconds = None if library_ready(nc.build_model(scene.filament)) else compile_model(scene)
         log(f"sweep N={N}: compiled the rhs in {_fmt(compile_seconds)} s")
-        walls = interleave(scene, repeats, 1)
+        walls = Interleaved(scene, repeats, 1)
         if N <= N_baseline_max:
             r = run_base(scene, repeats, 1, between=walls.batch)
             r.pop("X")

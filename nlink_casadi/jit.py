@@ -81,18 +81,6 @@ def compiler_available() -> bool:
 _JIT_WORDS = {"0": False, "false": False, "no": False, "1": True, "true": True, "yes": True, "auto": "auto"}
 
 
-def _setting(value):
-    """True, False or "auto": the ``jit`` option after the environment variable ``NLINK_CASADI_JIT``."""
-    if isinstance(value, bool):
-        return value
-    if not isinstance(value, str) or value != "auto":
-        raise TypeError(f"jit must be True, False or 'auto', got {value!r}")
-    word = os.environ.get("NLINK_CASADI_JIT", "auto").strip().lower()
-    if word not in _JIT_WORDS:
-        raise ValueError(f"NLINK_CASADI_JIT must be 0, 1 or auto, got {os.environ['NLINK_CASADI_JIT']!r}")
-    return _JIT_WORDS[word]
-
-
 def resolve_jit(value) -> bool | str:
     """Check the ``jit`` option of :func:`nlink_casadi.simulate`: True, False or "auto".
 
@@ -114,7 +102,14 @@ def resolve_jit(value) -> bool | str:
     ValueError
         When ``NLINK_CASADI_JIT`` holds another word.
     """
-    return _setting(value)
+    if isinstance(value, bool):
+        return value
+    if not isinstance(value, str) or value != "auto":
+        raise TypeError(f"jit must be True, False or 'auto', got {value!r}")
+    word = os.environ.get("NLINK_CASADI_JIT", "auto").strip().lower()
+    if word not in _JIT_WORDS:
+        raise ValueError(f"NLINK_CASADI_JIT must be 0, 1 or auto, got {os.environ['NLINK_CASADI_JIT']!r}")
+    return _JIT_WORDS[word]
 
 
 def _library_path(fn: ca.Function) -> pathlib.Path:
@@ -124,9 +119,9 @@ def _library_path(fn: ca.Function) -> pathlib.Path:
     return cache_dir() / f"nlink_{digest}.so"
 
 
-def _library(fn: ca.Function, lib: pathlib.Path | None = None) -> pathlib.Path:
-    """Compile ``fn`` (with everything it calls) into a shared library, or find it in the cache."""
-    lib = _library_path(fn) if lib is None else lib
+def _library(fn: ca.Function, lib: pathlib.Path) -> pathlib.Path:
+    """Compile ``fn`` (with everything it calls) into the shared library ``lib`` (:func:`_library_path`),
+    unless it is there already."""
     folder = lib.parent
     digest = lib.stem[len("nlink_"):]
     if lib.exists():
@@ -185,7 +180,7 @@ _BOOKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def _books(model) -> dict:
     if model not in _BOOKS:
-        _BOOKS[model] = {"libraries": {}, "seconds": 0.0}
+        _BOOKS[model] = {"libraries": {}, "ready": set(), "seconds": 0.0}
     return _BOOKS[model]
 
 
@@ -202,7 +197,7 @@ def library_ready(model) -> bool:
     """Whether the compiled rhs of ``model`` is already in the cache folder (no compilation needed)."""
     books = _books(model)
     lib = _model_library_path(model)
-    if lib in books.setdefault("ready", set()):
+    if lib in books["ready"]:
         return True
     if lib.exists():
         books["ready"].add(lib)  # a library once there stays (only ever replaced atomically)
@@ -231,7 +226,7 @@ def use_compiled(model, value="auto") -> bool:
     :func:`compile_estimate`; the virtual machine otherwise, and always when
     no C compiler is found.
     """
-    setting = _setting(value)
+    setting = resolve_jit(value)
     if setting == "auto":
         if not compiler_available():
             return False

@@ -209,8 +209,9 @@ def simulate_chunked(filament: Filament, theta0, t, r1=(0.0, 0.0), rtol: float =
                     break
                 states.extend(xf[:, 1:].T)
                 x = xf[:, -1]
-                stats = stats + IntegratorStats.from_casadi(integ.stats(), _time.perf_counter() - start, build)
-                record_run_time(model, _time.perf_counter() - start)  # jit="auto" may compile for the next chunk
+                seconds = _time.perf_counter() - start
+                stats = stats + IntegratorStats.from_casadi(integ.stats(), seconds, build)
+                record_run_time(model, seconds)  # jit="auto" may compile for the next chunk
                 bar.update(sub[-1] - t[0], f"t = {sub[-1]:.4g}")
                 if callback is not None:
                     callback(len(states), len(t), float(sub[-1]))

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from .filament import Filament
+from .jit import compiled_rhs, record_run_time, resolve_jit, use_compiled
 from .model import FilamentModel, build_model
 from .trajectory import Trajectory
 
@@ -169,8 +170,6 @@ def _check_options(options, method="cvodes"):
         raise TypeError(f"unknown {method.upper()} option(s) {', '.join(hints)}; valid options: {', '.join(valid)}")
     options = dict(options)
     if method == "cvodes":
-        from .jit import resolve_jit
-
         options["jit"] = resolve_jit(options.get("jit", "auto"))  # checked; decided per run (use_compiled)
     return options
 
@@ -252,8 +251,6 @@ def _ode_function(model: FilamentModel, drive: Drive, *, jit: bool = False):
     X = ca.MX.sym("X", model.n_state)
     t, p, args = _input_exprs(model, drive)
     if jit:
-        from .jit import compiled_rhs
-
         return X, t, p, compiled_rhs(model)(X, *args)
     return X, t, p, model.rhs.function(X, *args)
 
@@ -302,8 +299,6 @@ def _get_integrator(model, drive, grid, rtol, atol, options, *, unit_dt=None, un
     unit = unit_dt is not None
     t_start = _time.perf_counter()  # the decision below builds the model's rhs (its digest): part of the build
     if method == "cvodes":
-        from .jit import use_compiled
-
         # the cache key holds the decision (compiled or not), not the option: an "auto" model that starts
         # compiling gets a new integrator, with bitwise the same results
         options = {**options, "jit": use_compiled(model, options.get("jit", "auto"))}
@@ -554,8 +549,6 @@ def simulate(filament: Filament, theta0, t, r1=(0.0, 0.0), rtol: float = 1e-8, a
                                                             actuated, torque, options, method)
     states, stats, status, message = _run(model, drive, t, x0, rtol, atol, options, method)
     if method == "cvodes":
-        from .jit import record_run_time
-
         record_run_time(model, stats.wall_time)
     n = states.shape[0]
     traj = Trajectory(model=model, drive=drive, t=t[:n], states=states, r1_base=r1, status=status,

@@ -53,11 +53,11 @@ def test_quick_benchmark_writes_its_report(tmp_path):
 
 
 def test_matched_accuracy_adds_the_first_tighter_cvodes_run_that_is_no_worse():
-    from benchmarks.run import _simulate, interleave, reference
+    from benchmarks.run import Interleaved, _simulate, reference
 
     scene = make_scene("relax", 6)
     ref = reference(scene)
-    walls = interleave(scene, 1, 1, ref=ref)
+    walls = Interleaved(scene, 1, 1, ref=ref)
 
     def error(variant):
         return float(np.max(np.abs(_simulate(variant, "cvodes").X[-1] - ref)))
