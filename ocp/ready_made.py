@@ -343,7 +343,7 @@ def _ipopt(ipopt_options):
     return dict(ipopt_options or {})
 
 
-def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree=3, scheme="legendre",
+def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree=3, scheme=None,
                        control="constant", harmonics=None, mesh=None, joint_torque_bound=None, power_bound=None,
                        objective="thrust", min_thrust=None, phase_condition=True, guess_amplitude=None,
                        guess=None, initial_guess=None, ipopt_options=None, replay_tol=REPLAY_TOL, max_refinements=3,
@@ -359,8 +359,12 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
     torque_bound : float
         |tau_1| <= torque_bound [force length].
     K, degree, scheme, control, harmonics
-        The :class:`~ocp.transcription.Collocation` (default Legendre points: measured more accurate than Radau
-        on the bang-bang optimum).  ``control="fourier", harmonics=H``: a torque of finite bandwidth.
+        The :class:`~ocp.transcription.Collocation`.  ``scheme`` default: Legendre points for the thrust
+        (measured more accurate than Radau on the bang-bang optimum: 0.15 % from its replay at K = 20, Radau
+        15 % low) and Radau points for the power (its smooth optimum: 9 IPOPT iterations at N = 80 where Legendre
+        took 28, or stopped with an error in the step computation; Radau's stiff decay damps the link-scale
+        modes that Legendre's collocation leaves undamped).  ``control="fourier", harmonics=H``: a torque of
+        finite bandwidth.
     mesh : None, "graded" or sequence of float, optional
         None: K uniform intervals.  "graded": K uniform intervals refined geometrically after T/4 and 3T/4, the
         switches of the bang-bang optimum under the phase condition (:meth:`Collocation.graded`).  A sequence:
@@ -378,8 +382,9 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
     initial_guess : OCPResult, optional
         Start from a previous solution instead (any K, degree, mesh; another N if only tau_1 is controlled).
     ipopt_options : dict, optional
-        Passed to IPOPT (defaults: print_level 0, SPRAL, tol 1e-8; for ``objective="thrust"`` the objective is
-        scaled to about 50 at the initial guess unless ``obj_scaling_factor`` is given).
+        Passed to IPOPT (defaults: print_level 0, SPRAL, tol 1e-8, bound_push = bound_frac = 1e-4; for
+        ``objective="thrust"`` the objective is scaled to about 50 at the initial guess unless
+        ``obj_scaling_factor`` is given).
     replay_tol, max_refinements, verify, progress, iteration
         The trust check and the progress reports of :func:`solve_problem`.
 
@@ -391,6 +396,8 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
     prob = flagellum_problem(filament, period=period, torque_bound=torque_bound,
                              joint_torque_bound=joint_torque_bound, power_bound=power_bound, objective=objective,
                              min_thrust=min_thrust, phase_condition=phase_condition)
+    if scheme is None:
+        scheme = "radau" if objective == "power" else "legendre"
     if guess_amplitude is not None and initial_guess is None:
         _bound("guess_amplitude", guess_amplitude)
     if mesh is None:
@@ -408,12 +415,15 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
         guess = "square" if objective == "thrust" and control == "constant" else "cos"
     if guess not in ("square", "cos"):
         raise ValueError(f"guess must be 'square' or 'cos', got {guess!r}")
-    # IPOPT moves a guess on the bound inside by bound_push (0.01): the guessed states then belong to a torque
-    # 1 % larger, which at N = 160 makes the guess's defects 600 (the base link's rate changes by 0.01 / (c_perp
-    # h^3 / 12)).  Guesses strictly inside (0.98, 0.99 of the bound) were consistent but converged worse at
-    # N = 40-80 (65 iterations and more, or local optima), so the default stays on the bound.
+    # IPOPT moves a guess on the bound inside by bound_push (default 0.01): the guessed states then belong to a
+    # torque 1 % larger, which at N = 160 made the guess's defects 600 (the base link's rate changes by
+    # 0.01 / (c_perp h^3 / 12)) and IPOPT wandered (44 iterations in 300 s, not converged).  Guesses strictly
+    # inside (0.98, 0.99 of the bound) were consistent but converged worse at N = 40-80 (65 iterations and more,
+    # or local optima), so the guess stays on the bound and the push is 1e-4 (BOUND_PUSH): 7 iterations at
+    # N = 40, 80 and 160 (1e-6 and 1e-10 took 43 iterations at N = 40, 1e-6 to a local optimum 13 % lower).
     amplitude = GUESS_MARGIN * torque_bound if guess_amplitude is None else guess_amplitude
     guess_drive = sinusoid_drive(filament, amplitude=amplitude, period=period, waveform=guess, phases={1: 0.0})
+    ipopt_options = {"bound_push": BOUND_PUSH, "bound_frac": BOUND_PUSH, **(ipopt_options or {})}
     return solve_problem(prob, colloc, initial_guess=initial_guess, ipopt_options=ipopt_options,
                          guess_drive=guess_drive,
                          objective_scale=THRUST_OBJECTIVE_SCALE if objective == "thrust" else None,
@@ -430,6 +440,9 @@ def graded_smallest(filament, period, K):
 
 #: Default amplitude of the initial guess as a fraction of the torque bound (see optimize_flagellum).
 GUESS_MARGIN = 1.0
+
+#: IPOPT's bound_push and bound_frac for the flagellum problems (see optimize_flagellum).
+BOUND_PUSH = 1e-4
 
 #: |objective| after scaling for the thrust maximisation (see TranscribedProblem.solve).
 THRUST_OBJECTIVE_SCALE = 50.0

@@ -33,8 +33,11 @@ CONTROLS = ("constant", "polynomial", "fourier")
 #: IPOPT defaults (SPRAL, adaptive barrier, quiet); callers override through ``ipopt_options``.  SPRAL (shipped in
 #: the casadi wheel) converged the N = 40 thrust problem in 16 iterations where MUMPS had not converged after 300;
 #: the adaptive barrier update took 7 iterations where the monotone one took 11-12 (N = 40 and 80).
+#: IPOPT options of every solve (``ipopt_options`` override them).  ``spral_nemin`` 8 (SPRAL's default 32 merges
+#: more supernodes): the same iterates, factorisation 2.1 s instead of 3.2 s over the 7 iterations of the pinned
+#: flagellum at N = 80 (docs/optimal_control.md).
 IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "max_iter": 1000, "tol": 1e-8, "linear_solver": "spral",
-                  "mu_strategy": "adaptive", "honor_original_bounds": "yes"}
+                  "spral_nemin": 8, "mu_strategy": "adaptive", "honor_original_bounds": "yes"}
 
 
 @dataclass(frozen=True)
