@@ -295,50 +295,6 @@ def flagellum_problem(filament: Filament, *, period, torque_bound, joint_torque_
     return prob
 
 
-def _guess_from_trajectory(prob, transcribed, traj, t_offset, *, rotate_to_x, translate=False, phase=False):
-    """State and control callables for TranscribedProblem.guess from a simulated period starting at t_offset.
-
-    ``phase``: shift the guessed period so that its first control has no sin(omega t) component (the phase
-    condition of :func:`flagellum_problem`); the simulated period must be sampled over [0, T] and periodic.
-    """
-    fil = prob.filament
-    N = fil.N
-    tt, XX = traj.t - t_offset, traj.X.copy()
-    taus = traj.inputs()["tau"]
-    sel = tt >= -1e-12
-    tt, XX, taus = tt[sel], XX[sel], taus[sel]
-    if translate:
-        XX[:, N:N + 2] -= XX[0, N:N + 2]
-    if rotate_to_x is not None:
-        phi = rotate_to_x(XX, traj, sel)
-        XX[:, :N] -= phi
-        if fil.base == "free":
-            c, s = math.cos(-phi), math.sin(-phi)
-            r = XX[:, N:N + 2].copy()
-            XX[:, N] = c * r[:, 0] - s * r[:, 1]
-            XX[:, N + 1] = s * r[:, 0] + c * r[:, 1]
-    idx = [i - 1 for i in prob.control_indices]
-    T = prob.period
-    shift = 0.0
-    if phase:  # shift so that the first control has no sin(omega t) component
-        u0 = taus[:, idx[0]]
-        omega = 2 * math.pi / T
-        dt = np.diff(tt)  # trapezoid rule (np.trapezoid needs numpy >= 2)
-        a = np.sum(0.5 * dt * (u0 * np.cos(omega * tt))[1:] + 0.5 * dt * (u0 * np.cos(omega * tt))[:-1])
-        b = np.sum(0.5 * dt * (u0 * np.sin(omega * tt))[1:] + 0.5 * dt * (u0 * np.sin(omega * tt))[:-1])
-        shift = (math.atan2(b, a) / omega) % T
-
-    def state(t):
-        ts = np.mod(np.asarray(t, dtype=float) + shift, T) if phase else t
-        return np.column_stack([np.interp(ts, tt, XX[:, j]) for j in range(XX.shape[1])])
-
-    def control(t):
-        ts = np.mod(np.asarray(t, dtype=float) + shift, T) if phase else t
-        return np.column_stack([np.interp(ts, tt, taus[:, i]) for i in idx])
-
-    return state, control
-
-
 def _ipopt(ipopt_options):
     return dict(ipopt_options or {})
 
@@ -602,25 +558,11 @@ def solve_problem(prob, colloc, *, initial_guess=None, ipopt_options=None, guess
 
 
 def _sinusoid_guess(prob, tr, colloc, guess_amplitude, guess_drive):
-    """NLP vector from a sinusoidal drive: for a pinned base, its control samples replayed to their periodic
-    state (:func:`_consistent_guess`); for a free swimmer, the periodic response to the smooth drive, rotated to
-    swim along +x."""
-    T = prob.period
-    fil = prob.filament
+    """NLP vector from a sinusoidal drive: its control samples replayed to their periodic state
+    (:func:`_consistent_guess`), for a pinned flagellum and a free swimmer alike."""
     if guess_drive is None:
-        guess_drive = sinusoid_drive(fil, amplitude=guess_amplitude, period=T)
-    if fil.base == "pinned":
-        return _consistent_guess(prob, tr, guess_drive)
-    starts, coll, ctrl = colloc.node_times(T)
-    times = np.unique(np.concatenate([starts, coll, ctrl, np.linspace(0, T, 4 * colloc.K + 1)]))
-    traj, _, t_last = _periodic_run(fil, guess_drive, T, None, times)
-    N = fil.N
-
-    def swim_angle(XX, trj, sel):
-        d = XX[-1, N:N + 2] - XX[0, N:N + 2]
-        return math.atan2(d[1], d[0])
-    state, control = _guess_from_trajectory(prob, tr, traj, t_last, rotate_to_x=swim_angle, translate=True)
-    return tr.guess(state, control)
+        guess_drive = sinusoid_drive(prob.filament, amplitude=guess_amplitude, period=prob.period)
+    return _consistent_guess(prob, tr, guess_drive)
 
 
 def _consistent_guess(prob, tr, drive):
@@ -629,9 +571,11 @@ def _consistent_guess(prob, tr, drive):
     The drive's tau is sampled at the control nodes (held per interval, or interpolated at the collocation
     points); that control is replayed with CVODES to its periodic state (:func:`ocp.result.periodic_state`, from
     the linearised periodic state), and the states are sampled at the mesh and collocation times, then rotated
-    so that the mean chord lies on +x (a rigid rotation of a pinned filament is an exact symmetry).  Pairing the
-    states of the smooth drive with the held control instead started the NLP up to 0.16 apart, and more so as N
-    grew (x8 per doubling).
+    so that the mean chord lies on +x (a rigid rotation of a pinned filament is an exact symmetry) or, for a free
+    swimmer, translated to r_1(0) = 0 and rotated so that it swims along +x (for a free base only the angles are
+    periodic).  Pairing the states of the smooth drive with the held control instead started the NLP up to 0.16
+    apart, and more so as N grew (x8 per doubling); for the free swimmer at N = 20 (|tau_i| <= 2, maximum
+    displacement) its initial infeasibility was 508, against 0.13 with this guess.
     """
     T = prob.period
     fil = prob.filament
@@ -648,19 +592,32 @@ def _consistent_guess(prob, tr, drive):
     K, n_uc = col.K, col.n_control_nodes
     U = control(ctrl).reshape(K, n_uc, -1)
     held = control_drive(tr, U)
-    x0 = linear_periodic_state(fil, held, T)
+    x0 = np.asarray(linear_periodic_state(fil, held, T), dtype=float).ravel()
+    x0 = np.concatenate([x0, np.zeros(fil.n_state - x0.size)])  # a free base: the angles, then r_1(0) = 0
     X0, _ = periodic_state(prob, held, x0, rtol=1e-8, atol=1e-10, tol=1e-7, max_periods=8)
     fine = np.linspace(0.0, T, 8 * K + 1)
     grid = np.unique(np.concatenate([starts, coll, fine]))
-    traj = simulate(fil, X0, grid, rtol=1e-8, atol=1e-10, drive=held, actuated=True)
+    if fil.base == "free":
+        traj = simulate(fil, X0[:fil.N], grid, r1=X0[fil.N:], rtol=1e-8, atol=1e-10, drive=held, actuated=True)
+    else:
+        traj = simulate(fil, X0, grid, rtol=1e-8, atol=1e-10, drive=held, actuated=True)
     if not traj.success:
         raise RuntimeError(f"the initial-guess simulation failed: {traj.message}")
     XX = traj.X.copy()
-    pts = traj.points()
-    chord = pts[:, -1, :] - pts[:, 0, :]
-    dt = np.diff(grid)
-    m = 0.5 * ((chord[1:] + chord[:-1]) * dt[:, None]).sum(axis=0)
-    XX[:, :fil.N] -= math.atan2(m[1], m[0])
+    N = fil.N
+    if fil.base == "free":  # r_1(0) = 0 and the displacement per period along +x
+        XX[:, N:N + 2] -= XX[0, N:N + 2]
+        phi = math.atan2(XX[-1, N + 1], XX[-1, N])
+        c, s = math.cos(phi), math.sin(phi)
+        r = XX[:, N:N + 2].copy()
+        XX[:, N], XX[:, N + 1] = c * r[:, 0] + s * r[:, 1], -s * r[:, 0] + c * r[:, 1]
+        XX[:, :N] -= phi
+    else:  # the mean chord along +x
+        pts = traj.points()
+        chord = pts[:, -1, :] - pts[:, 0, :]
+        dt = np.diff(grid)
+        m = 0.5 * ((chord[1:] + chord[:-1]) * dt[:, None]).sum(axis=0)
+        XX[:, :N] -= math.atan2(m[1], m[0])
 
     def state(ts):
         pos = np.searchsorted(grid, np.asarray(ts, dtype=float))
