@@ -2,6 +2,7 @@
 
     OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 python -m benchmarks.ocp_targets            # full (~10 min)
     OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 python -m benchmarks.ocp_targets --quick    # N = 10, 20 smoke run
+    OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 python -m benchmarks.ocp_targets --N --bandwidth   # swimmer rows only
 
 For each N: the best sinusoid tau_1 = A cos(omega t), A <= 1 (CVODES, :func:`ocp.best_sinusoid`); the maximum
 thrust (:func:`ocp.optimize_flagellum`, defaults: Legendre d = 3, K = 20, piecewise-constant torque, square-wave
@@ -180,6 +181,13 @@ def main(argv=None):
     results = [flagellum(N, args.Sp, args.torque_bound, K=args.K, bandwidth=args.bandwidth if i == 0 else ())
                for i, N in enumerate(args.N)]
     swimmers = [swimmer(N, K=args.K) for N in args.swimmer]
+    # a run without flagellum sizes (``--N``) or without swimmer sizes (``--swimmer``) keeps the other part of an
+    # existing table in the output folder, so that one part can be rerun alone
+    previous = out / "ocp_targets.json"
+    if previous.exists() and (not args.N or not args.swimmer):
+        old = json.loads(previous.read_text())
+        results = results if args.N else old.get("results", [])
+        swimmers = swimmers if args.swimmer else old.get("swimmer", [])
     (out / "ocp_targets.json").write_text(json.dumps({"threads": env, "results": results, "swimmer": swimmers},
                                                      indent=1))
     table = markdown(results) + "\n" + swimmer_markdown(swimmers)

@@ -318,8 +318,8 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
         The :class:`~ocp.transcription.Collocation`.  ``scheme`` default: Legendre points for the thrust
         (measured more accurate than Radau on the bang-bang optimum: 0.15 % from its replay at K = 20, Radau
         15 % low) and Radau points for the power (its smooth optimum: 9 IPOPT iterations at N = 80 where Legendre
-        took 28, or stopped with an error in the step computation; Radau's stiff decay damps the link-scale
-        modes that Legendre's collocation leaves undamped).  ``control="fourier", harmonics=H``: a torque of
+        took 28, or stopped with an error in the step computation; Radau points are L-stable, Legendre points
+        are not).  ``control="fourier", harmonics=H``: a torque of
         finite bandwidth.
     mesh : None, "graded" or sequence of float, optional
         None: K uniform intervals.  "graded": K uniform intervals refined geometrically after T/4 and 3T/4, the
