@@ -10,7 +10,8 @@ IPOPT converged and the replay confirms the objective, refining the mesh (:func:
 Entry points: :func:`optimize_flagellum` (pinned-base flagellum), :func:`optimize_swimmer` (free swimmer),
 :func:`best_sinusoid` (the sinusoidal reference), :func:`mesh_study`; the optimal magnetic field of a free swimmer:
 :func:`magnetic_swimmer_problem`, :func:`optimize_magnetic_swimmer`, :func:`best_sinusoidal_field`
-(:mod:`ocp.magnetic`).
+(:mod:`ocp.magnetic`).  Multiple shooting with CVODES sensitivities for Fourier controls of few harmonics:
+:class:`MultipleShooting`, :func:`solve_shooting`, :func:`optimize_flagellum_shooting` (:mod:`ocp.shooting`).
 """
 
 from .magnetic import MagneticOptimum, best_sinusoidal_field, magnetic_swimmer_problem, optimize_magnetic_swimmer
@@ -33,6 +34,14 @@ from .ready_made import (
     transient_periods,
 )
 from .result import OCPResult, Replay, control_drive, periodic_state
+from .shooting import (
+    MultipleShooting,
+    ShootingNLP,
+    ShootingReplay,
+    ShootingResult,
+    optimize_flagellum_shooting,
+    solve_shooting,
+)
 from .transcription import Collocation, TranscribedProblem
 
 __all__ = [
@@ -41,4 +50,6 @@ __all__ = [
     "best_sinusoid", "control_drive", "flagellum_problem", "mesh_study", "optimize_flagellum", "optimize_swimmer",
     "periodic_state", "refine_mesh", "sinusoid_drive", "sinusoid_performance", "solve_problem", "swimmer_problem",
     "swimmer_sinusoid_drive", "swimmer_sinusoid_performance", "switch_fractions", "transient_periods",
+    "MultipleShooting", "ShootingNLP", "ShootingReplay", "ShootingResult", "optimize_flagellum_shooting",
+    "solve_shooting",
 ]

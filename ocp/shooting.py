@@ -1,0 +1,675 @@
+"""Multiple shooting with CVODES and its exact sensitivities, for controls with few parameters.
+
+A second transcription beside :class:`~ocp.transcription.Collocation`, for a control of finite bandwidth: each
+control is a Fourier series of H harmonics,
+
+    u(t) = a_0 + sum_{n=1}^{H} (a_n cos n w t + b_n sin n w t),   w = 2 pi / T,
+
+with the 2H+1 coefficients per control in the order of :meth:`Collocation.fourier_basis` (so that the two
+transcriptions' coefficients are comparable).  The period is split into M shooting intervals of length T/M.
+NLP variables: the coefficients C (n_u, 2H+1) and the states X_0..X_M at the interval ends.  On interval k
+CasADi's CVODES integrates the model's rate equations (:attr:`nlink_casadi.FilamentModel.rhs`, the local
+formulation solved in O(N), with its exact Jacobian) together with the problem's integrands as quadratures,
+
+    X' = f(X, tau(u(t))),   q' = e(X, u(t), lam(X, u(t)), t),   t in [t_k, t_{k+1}],
+
+where lam solves the local system S(X) lam = b(X, tau) (the contact forces, by a sparse LDL^T solve inside the
+integrand).  Constraints: continuity X_{k+1} = F_k(X_k, C); the problem's point constraints with the integrals
+summed over the intervals and the end values at X_0 and X_M (periodicity X_M = X_0 of the flagellum problem is
+one of them); the control-only path constraints (the torque bound) on a uniform check grid of the control.
+CasADi differentiates the integrator exactly (CVODES forward sensitivities), which gives IPOPT its constraint
+Jacobian; the Hessian is IPOPT's limited-memory quasi-Newton approximation.
+
+Every result is replayed with :func:`nlink_casadi.simulate` (CVODES again, but through the package's own
+simulation path, the control as a :class:`nlink_casadi.Drive`) from the periodic state that the control
+produces (Newton on the period map, :func:`ocp.result.periodic_state`); the objective is recomputed on the
+replayed trajectory with Gauss-Legendre quadrature and contact forces from a dense numpy solve
+(:meth:`OptimalControlProblem.contact_forces`), independent of the NLP's LDL^T solve and CVODES quadratures.
+
+Bound on a control between check points.  If |u(t_j)| <= A on n uniform points of the period and u is a
+trigonometric polynomial of degree H, then max |u| <= A / (1 - delta), delta = (pi H / n)^2 / 2 (Bernstein's
+inequality |u''| <= (H w)^2 max |u| and a Taylor expansion about the maximum, where u' = 0, to the nearest check
+point within T / (2n)).  :attr:`MultipleShooting.overshoot` gives delta.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+
+from nlink_casadi import Filament, linear_periodic_state, simulate
+from nlink_casadi import validation as v
+
+from .problem import OptimalControlProblem
+from .ready_made import REPLAY_TOL, THRUST_OBJECTIVE_SCALE, flagellum_problem
+from .result import control_drive, periodic_state
+from .transcription import IPOPT_DEFAULTS, Collocation
+
+__all__ = ["MultipleShooting", "ShootingNLP", "ShootingReplay", "ShootingResult", "optimize_flagellum_shooting",
+           "solve_shooting"]
+
+#: IPOPT settings of the shooting NLP on top of the collocation defaults: a limited-memory Hessian (an exact
+#: one would need second-order sensitivities of CVODES).
+SHOOTING_IPOPT = {"hessian_approximation": "limited-memory", "linear_solver": "mumps"}
+
+
+@dataclass(frozen=True)
+class MultipleShooting:
+    """Multiple-shooting settings for Fourier controls: a swappable transcription.
+
+    Parameters
+    ----------
+    harmonics : int
+        H >= 1: each control has 2H+1 Fourier coefficients (basis of :meth:`Collocation.fourier_basis`).
+    intervals : int
+        M >= 1 shooting intervals of equal length T/M (M = 1 is single shooting with a periodicity constraint).
+    rtol, atol : float
+        CVODES tolerances of the shooting integrator (states are angles in rad and, for a free base, r_1 in
+        units of length).  The sensitivities are included in the error test.
+    check_points : int, optional
+        Uniform points per period at which control-only path constraints (the torque bound) are imposed
+        (>= 8 H; default 32 H, so that the bound can be exceeded between them by at most :attr:`overshoot`
+        = 0.48 %).
+    max_num_steps : int
+        CVODES step limit per shooting interval.
+    """
+
+    harmonics: int = 3
+    intervals: int = 8
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    check_points: int = None
+    max_num_steps: int = 20000
+
+    def __post_init__(self):
+        H = v.integer("harmonics", self.harmonics, low=1, high=200)
+        v.integer("intervals", self.intervals, low=1, high=10000)
+        v.real("rtol", self.rtol, low=0.0, high=1e-2, low_open=True)
+        v.positive("atol", self.atol)
+        v.integer("max_num_steps", self.max_num_steps, low=1)
+        if self.check_points is None:
+            object.__setattr__(self, "check_points", 32 * H)
+        v.integer("check_points", self.check_points, low=8 * H)
+
+    @property
+    def n_coefficients(self) -> int:
+        """2H+1 coefficients per control."""
+        return 2 * self.harmonics + 1
+
+    @property
+    def overshoot(self) -> float:
+        """delta = (pi H / n)^2 / 2: with |u| <= A on the n check points, max |u| <= A / (1 - delta)."""
+        return 0.5 * (math.pi * self.harmonics / self.check_points) ** 2
+
+    def fourier_basis(self, t, period) -> np.ndarray:
+        """[1, cos wt, sin wt, ..., cos Hwt, sin Hwt] at times t, (2H+1, n_t): :meth:`Collocation.fourier_basis`."""
+        return self._collocation().fourier_basis(t, period)
+
+    def check_times(self, period) -> np.ndarray:
+        """The check grid of the control bounds, (n,) [time]."""
+        return float(period) * np.arange(self.check_points) / self.check_points
+
+    def node_times(self, period) -> np.ndarray:
+        """Shooting node times t_0 = 0, ..., t_M = T, shape (M+1,) [time]."""
+        return float(period) * np.arange(self.intervals + 1) / self.intervals
+
+    def _collocation(self):
+        return Collocation(K=1, degree=1, control="fourier", harmonics=self.harmonics)
+
+    def transcribe(self, problem) -> ShootingNLP:
+        """The shooting NLP of ``problem`` (an :class:`~ocp.problem.OptimalControlProblem`)."""
+        return ShootingNLP(problem, self)
+
+
+def _require_problem(problem):
+    if not isinstance(problem, OptimalControlProblem):
+        raise TypeError(f"problem must be an ocp.OptimalControlProblem, got {type(problem).__name__}")
+    problem.validate()
+
+
+def _depends_only_on(expr, syms):
+    names = {s.name() for a in syms for s in ca.symvar(a)}
+    return all(s.name() in names for s in ca.symvar(ca.SX(expr)))
+
+
+class ShootingNLP:
+    """The multiple-shooting NLP of one problem under one :class:`MultipleShooting`.
+
+    NLP variables w = [vec(X) (n_x (M+1): X_0..X_M, node by node), vec(C) (n_u (2H+1), column-major)].
+
+    Attributes
+    ----------
+    nlp : dict
+        ``{"x": w, "f": f, "g": g}`` (MX; f is the objective times the problem's sense, i.e. minimised).
+    lbx, ubx, lbg, ubg : ndarray
+        Bounds (the variables are free; every constraint is in g).
+    integrator : casadi.Function
+        The CVODES integrator of one shooting interval on the unit time s in [0, 1] (t = t_k + s T/M):
+        x0 (n_x,), p = [vec(C); t_k] -> xf (n_x,), qf (n_q,).
+    build_time : float
+        Seconds to build the NLP expressions.
+    """
+
+    def __init__(self, problem, shooting: MultipleShooting):
+        start = time.perf_counter()
+        _require_problem(problem)
+        if not isinstance(shooting, MultipleShooting):
+            raise TypeError(f"shooting must be an ocp.MultipleShooting, got {type(shooting).__name__}")
+        self.problem = problem
+        self.shooting = shooting
+        T = problem.period
+        M, H = shooting.intervals, shooting.harmonics
+        n_x, n_u, n_l = problem.X.numel(), problem.u.numel(), problem.n_lam
+        n_c = shooting.n_coefficients
+        self.n_x, self.n_u, self.n_c, self.M = n_x, n_u, n_c, M
+        path_u, path_other = [], []
+        for ge, lo, hi in problem.path_constraints:
+            (path_u if _depends_only_on(ge, [problem.u]) else path_other).append((ge, lo, hi))
+        if path_other:
+            raise ValueError("MultipleShooting supports path constraints on the controls alone (imposed on a check "
+                             f"grid); this problem has {len(path_other)} on states or forces (use ocp.Collocation)")
+        integrals = problem.integral_terms
+        self.n_q = n_q = sum(e.numel() for _, e in integrals)
+        # -- one shooting interval: unit time s, t = t_k + s dt -------------------------------------------
+        dt = T / M
+        w = 2 * math.pi / T
+        Xs = ca.MX.sym("X", n_x)
+        s = ca.MX.sym("s")
+        Cs = ca.MX.sym("C", n_u * n_c)
+        tk = ca.MX.sym("t_k")
+        t = tk + s * dt
+        Cm = ca.reshape(Cs, n_u, n_c)
+        basis = ca.vertcat(1, *[f(n * w * t) for n in range(1, H + 1) for f in (ca.cos, ca.sin)])
+        u = ca.mtimes(Cm, basis)
+        tau = ca.vertcat(*[ca.MX(0) if isinstance(e, (int, float)) else e
+                           for e in problem.control_inputs([u[c] for c in range(n_u)])["tau"]])
+        ode = dt * problem.model.rhs.function(Xs, tau)
+        dae = {"x": Xs, "t": s, "p": ca.vertcat(Cs, tk), "ode": ca.densify(ode)}
+        if n_q:
+            # contact forces from the local system S lam = b (S symmetric positive definite: LDL^T)
+            S = ca.substitute(ca.jacobian(-problem.residual, problem.lam), problem.lam, ca.SX.zeros(n_l))
+            b = ca.substitute(problem.residual, problem.lam, ca.SX.zeros(n_l))
+            Sb = ca.Function("local_Sb", [problem.X, problem.u], [S, b])
+            S_mx, b_mx = Sb(Xs, u)
+            lam = ca.solve(S_mx, b_mx, "ldl") if n_l else ca.MX(0, 1)
+            fint = ca.Function("integrands", problem.path_symbols, [ca.vertcat(*[ca.vec(e) for _, e in integrals])])
+            dae["quad"] = dt * fint(Xs, u, lam, t)
+        # second_order_correction=False: CasADi's default differentiates the Jacobian of the augmented
+        # (forward-sensitivity) system once more, through the model's custom Jacobian; without it the forward
+        # sensitivities cost 7x less at N = 40 (0.27 s instead of 1.86 s for 14 directions over T/4)
+        opts = {"reltol": shooting.rtol, "abstol": shooting.atol, "fsens_err_con": True, "quad_err_con": True,
+                "max_num_steps": shooting.max_num_steps, "disable_internal_warnings": True,
+                "second_order_correction": False}
+        self.integrator = ca.integrator("shooting_interval", "cvodes", dae, 0.0, 1.0, opts)
+        # -- the NLP ------------------------------------------------------------------------------------
+        XN = ca.MX.sym("X_nodes", n_x, M + 1)
+        CF = ca.MX.sym("C", n_u, n_c)
+        wv = ca.vertcat(ca.vec(XN), ca.vec(CF))
+        t_nodes = shooting.node_times(T)
+        self.t_nodes = t_nodes
+        P = ca.vertcat(ca.repmat(ca.vec(CF), 1, M), ca.DM(t_nodes[:M]).T)
+        out = self.integrator.map(M)(x0=XN[:, :M], p=P)
+        g, lbg, ubg = [ca.vec(XN[:, 1:] - out["xf"])], [np.zeros(n_x * M)], [np.zeros(n_x * M)]
+        point_values = []
+        if n_q:
+            point_values.append(ca.sum2(out["qf"]))
+        if problem.t0_terms:
+            point_values.append(ca.Function("at_t0", [problem.X], [ca.vertcat(*[ca.vec(e) for _, e in
+                                                                                 problem.t0_terms])])(XN[:, 0]))
+        if problem.tf_terms:
+            point_values.append(ca.Function("at_tf", [problem.X], [ca.vertcat(*[ca.vec(e) for _, e in
+                                                                                 problem.tf_terms])])(XN[:, M]))
+        pv = ca.vertcat(*point_values) if point_values else ca.MX(0, 1)
+        psym = problem.point_symbols
+        self.point_symbol = ca.vertcat(*[ca.vec(sym) for sym in psym]) if psym else ca.SX(0, 1)
+        self._point_values = ca.Function("point_values", [wv], [pv])
+        if problem.point_constraints:
+            fpt = ca.Function("point_constraints", [self.point_symbol],
+                              [ca.vertcat(*[ge for ge, _, _ in problem.point_constraints])])
+            g.append(fpt(pv))
+            lbg.append(np.array([lo for _, lo, _ in problem.point_constraints]))
+            ubg.append(np.array([hi for _, _, hi in problem.point_constraints]))
+        if path_u:
+            t_chk = shooting.check_times(T)
+            U_chk = ca.mtimes(CF, ca.DM(shooting.fourier_basis(t_chk, T)))  # (n_u, n_chk)
+            fu = ca.Function("path_u", [problem.u], [ca.vertcat(*[ge for ge, _, _ in path_u])])
+            g.append(ca.vec(fu.map(t_chk.size)(U_chk)))
+            lbg.append(np.tile([lo for _, lo, _ in path_u], t_chk.size))
+            ubg.append(np.tile([hi for _, _, hi in path_u], t_chk.size))
+        fobj = ca.Function("objective", [self.point_symbol], [problem.objective])
+        self.nlp = {"x": wv, "f": problem.sense * fobj(pv), "g": ca.vertcat(*g)}
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self.n_w = wv.numel()
+        self.lbx, self.ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
+        self.build_time = time.perf_counter() - start
+        self._solver, self._solver_key = None, None
+
+    # -- bookkeeping -------------------------------------------------------------------------------------
+    def unpack(self, w):
+        """(X_nodes (M+1, n_x), coefficients (n_u, 2H+1)) of an NLP vector."""
+        w = np.asarray(w, dtype=float).ravel()
+        k = self.n_x * (self.M + 1)
+        return w[:k].reshape(self.M + 1, self.n_x), w[k:].reshape(self.n_c, self.n_u).T
+
+    def pack(self, X_nodes, coefficients):
+        """Inverse of :meth:`unpack`."""
+        X_nodes = np.asarray(X_nodes, dtype=float).reshape(self.M + 1, self.n_x)
+        C = np.asarray(coefficients, dtype=float).reshape(self.n_u, self.n_c)
+        return np.concatenate([X_nodes.ravel(), C.T.ravel()])
+
+    def point_values(self, w) -> np.ndarray:
+        """The problem's point values (ordered as ``problem.point_symbols``) at w: CVODES quadratures and end values."""
+        return np.array(self._point_values(np.asarray(w, dtype=float).ravel()), dtype=float).ravel()
+
+    def functions(self):
+        """(f, g, grad_f, jac_g) as CasADi Functions of w: the NLP's objective, constraints and their exact
+        derivatives (CVODES sensitivities), as IPOPT sees them."""
+        x, f, g = self.nlp["x"], self.nlp["f"], self.nlp["g"]
+        return (ca.Function("f", [x], [f]), ca.Function("g", [x], [g]),
+                ca.Function("grad_f", [x], [ca.gradient(f, x)]), ca.Function("jac_g", [x], [ca.jacobian(g, x)]))
+
+    def guess(self, coefficients, *, rtol=1e-9, atol=1e-11):
+        """NLP vector from Fourier coefficients (n_u, 2H+1): the states at the nodes are those of the periodic
+        motion the control produces (CVODES, Newton on the period map), rotated for a pinned base so that the
+        mean chord lies on +x (a rigid rotation of a pinned filament is an exact symmetry), with r_1(0) = 0 for
+        a free base."""
+        prob = self.problem
+        fil = prob.filament
+        T = prob.period
+        C = np.asarray(coefficients, dtype=float).reshape(self.n_u, self.n_c)
+        drive = fourier_drive(prob, self.shooting, C)
+        x0 = linear_periodic_state(fil, drive, T)
+        X0, _ = periodic_state(prob, drive, x0, rtol=rtol, atol=atol, tol=1e-8, max_periods=10)
+        fine = np.linspace(0.0, T, 16 * self.M + 1)
+        grid = np.unique(np.concatenate([self.t_nodes, fine]))
+        theta0, r1 = (X0[:fil.N], X0[fil.N:]) if fil.base == "free" else (X0, (0.0, 0.0))
+        traj = simulate(fil, theta0, grid, r1=r1, rtol=rtol, atol=atol, drive=drive, actuated=True)
+        if not traj.success:
+            raise RuntimeError(f"the initial-guess simulation failed: {traj.message}")
+        XX = traj.X.copy()
+        if fil.base == "pinned":
+            pts = traj.points()
+            chord = pts[:, -1, :] - pts[:, 0, :]
+            m = _trapezoid(chord, grid)
+            XX[:, :fil.N] -= math.atan2(m[1], m[0])
+        else:
+            XX[:, fil.N:fil.N + 2] -= XX[0, fil.N:fil.N + 2]
+        pos = np.searchsorted(grid, self.t_nodes)
+        return self.pack(XX[np.clip(pos, 0, grid.size - 1)], C)
+
+    # -- solve --------------------------------------------------------------------------------------------
+    def solver(self, ipopt_options=None):
+        """The IPOPT nlpsol instance, built once per option set."""
+        opts = dict(IPOPT_DEFAULTS)
+        opts.update(SHOOTING_IPOPT)
+        opts.update(ipopt_options or {})
+        key = tuple(sorted(opts.items()))
+        if self._solver is None or self._solver_key != key:
+            try:
+                self._solver = ca.nlpsol("shooting", "ipopt", self.nlp,
+                                         {"ipopt": opts, "print_time": False, "error_on_fail": False,
+                                          "calc_lam_p": False})
+            except RuntimeError as exc:
+                raise ValueError(f"could not build IPOPT with options {opts}: {str(exc).splitlines()[-1]}") from None
+            self._solver_key = key
+        return self._solver
+
+    def solve(self, w0, *, ipopt_options=None, objective_scale=None) -> ShootingResult:
+        """Run IPOPT from ``w0``; a :class:`ShootingResult` without replay (never raises on solver failure).
+
+        ``objective_scale``: if given (and no ``obj_scaling_factor`` in ``ipopt_options``), IPOPT scales the
+        objective so that its magnitude at w0 is about this number.
+        """
+        start = time.perf_counter()
+        w0 = np.asarray(w0, dtype=float).ravel()
+        opts = dict(ipopt_options or {})
+        if objective_scale is not None and "obj_scaling_factor" not in opts:
+            f0 = abs(float(ca.Function("f", [self.nlp["x"]], [self.nlp["f"]])(w0)))
+            if f0 > 0 and np.isfinite(f0):
+                opts["obj_scaling_factor"] = float(np.clip(objective_scale / f0, 1e-3, 1e6))
+        solver = self.solver(opts)
+        setup = time.perf_counter() - start
+        t0 = time.perf_counter()
+        try:
+            sol = solver(x0=w0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+            error = None
+        except RuntimeError as exc:
+            if "nterrupt" in str(exc):
+                raise KeyboardInterrupt from None
+            sol, error = None, str(exc).strip().splitlines()[-1]
+        wall = time.perf_counter() - t0
+        stats = dict(solver.stats())
+        status = str(stats.get("return_status", "Exception" if sol is None else "unknown"))
+        if sol is None:
+            w, message = w0, f"IPOPT raised during the solve ({error}); the initial guess is returned"
+        else:
+            w = np.array(sol["x"], dtype=float).ravel()
+            message = ("IPOPT converged" if status == "Solve_Succeeded" else
+                       f"IPOPT stopped with status {status!r} after {stats.get('iter_count', '?')} iterations; "
+                       "the last iterate is returned")
+        return ShootingResult(self, w, status=status, message=message, stats=stats, solve_time=wall,
+                              setup_time=setup + self.build_time)
+
+
+def _trapezoid(y, x):
+    """int y dx over the rows of y (n, ...) by the trapezoid rule (numpy-1.23-safe)."""
+    y = np.asarray(y, dtype=float)
+    dx = np.diff(np.asarray(x, dtype=float))
+    return np.tensordot(dx, 0.5 * (y[1:] + y[:-1]), axes=(0, 0))
+
+
+def fourier_drive(problem, shooting, coefficients):
+    """The control of Fourier coefficients (n_u, 2H+1) as a :class:`nlink_casadi.Drive` (the package's replay
+    drive, :func:`ocp.result.control_drive`, on a one-interval Fourier collocation of the same harmonics)."""
+    holder = SimpleNamespace(problem=problem, colloc=shooting._collocation())
+    return control_drive(holder, np.asarray(coefficients, dtype=float).reshape(problem.u.numel(), -1))
+
+
+@dataclass(frozen=True)
+class ShootingReplay:
+    """The optimal Fourier control replayed with :func:`nlink_casadi.simulate` over one period of its periodic
+    motion.
+
+    Attributes
+    ----------
+    trajectory : Trajectory or None
+        The replayed period (output at the shooting nodes and the quadrature points).
+    objective, objective_nlp : float
+        The objective on the replay (composite Gauss-Legendre quadrature) and from the NLP.
+    objective_rel_diff : float
+        |objective - objective_nlp| / |objective|.
+    quantities : dict
+        Named quantities (:meth:`OptimalControlProblem.define`) on the replay.
+    state_error : float
+        max over the shooting nodes of max_i |X_replay,i(t_k) - X_k,i| (rad; length for r_1).
+    periodicity_gap : float
+        max_i |X_i(T) - X_i(0)| on the replay (angles only for a free base).
+    periodic : dict or None
+        How the periodic state was found (:func:`ocp.result.periodic_state`).
+    success : bool
+    message : str
+    """
+
+    trajectory: object
+    objective: float
+    objective_nlp: float
+    objective_rel_diff: float
+    quantities: dict
+    state_error: float
+    periodicity_gap: float
+    periodic: dict = None
+    success: bool = True
+    message: str = "replayed one period of the periodic motion"
+
+    def __str__(self):
+        if not self.success:
+            return f"replay failed: {self.message}"
+        q = ", ".join(f"{k} {val:.6g}" for k, val in self.quantities.items())
+        return (f"replay: objective {self.objective:.8g} vs shooting {self.objective_nlp:.8g} (rel. diff "
+                f"{self.objective_rel_diff:.2e}), node state error {self.state_error:.2e}, periodicity gap "
+                f"{self.periodicity_gap:.2e}; {q}")
+
+
+class ShootingResult:
+    """Solution (or last iterate) of a multiple-shooting NLP.
+
+    Attributes
+    ----------
+    objective : float
+        Objective at the returned point (sign as written: a maximised thrust is positive), from the NLP's CVODES
+        quadratures.
+    quantities : dict
+        Named point values (e.g. ``thrust``, ``mean_power``).
+    coefficients : ndarray (n_u, 2H+1)
+        Fourier coefficients of the controls (order of :meth:`MultipleShooting.fourier_basis`).
+    X_nodes : ndarray (M+1, n_state)
+        States at the shooting nodes ``t_nodes`` (M+1,).
+    status : str
+        IPOPT's return status.
+    success : bool
+        True only if IPOPT returned ``Solve_Succeeded`` and (for :func:`solve_shooting` with ``verify``) the
+        replay agrees with the objective within ``replay_tol``.
+    message : str
+    stats : dict
+        IPOPT statistics.
+    solve_time, setup_time, total_time : float
+        Seconds in IPOPT; in building the NLP and solver; for everything (guess, solve, replay).
+    replay : ShootingReplay or None
+    """
+
+    def __init__(self, nlp: ShootingNLP, w, *, status, message, stats, solve_time, setup_time):
+        self.nlp = nlp
+        self.problem = nlp.problem
+        self.shooting = nlp.shooting
+        self.w = np.asarray(w, dtype=float)
+        self.status = status
+        self.success = status == "Solve_Succeeded"
+        self.message = message
+        self.stats = stats
+        self.solve_time = solve_time
+        self.setup_time = setup_time
+        self.total_time = solve_time + setup_time
+        self.replay = None
+        self.X_nodes, self.coefficients = nlp.unpack(self.w)
+        self.t_nodes = nlp.t_nodes
+        pv = nlp.point_values(self.w)
+        self._pv = pv
+        self.objective = self._point(self.problem.objective, pv)
+        self.quantities = {k: self._point(e, pv) for k, e in self.problem.quantities.items()}
+
+    def _point(self, expr, pv):
+        return float(ca.Function("pt", [self.nlp.point_symbol], [expr])(pv))
+
+    def __repr__(self):
+        q = ", ".join(f"{k}={val:.6g}" for k, val in self.quantities.items())
+        return (f"ShootingResult(status={self.status!r}, objective={self.objective:.8g}, {q}, "
+                f"iterations={self.iterations}, solve_time={self.solve_time:.3g}s)")
+
+    @property
+    def iterations(self) -> int:
+        return int(self.stats.get("iter_count", -1))
+
+    @property
+    def time_per_iteration(self) -> float:
+        """IPOPT's wall time per iteration [s]."""
+        return self.solve_time / max(self.iterations, 1)
+
+    def control(self, t) -> np.ndarray:
+        """Controls u(t), shape (n_t, n_u)."""
+        return (self.coefficients @ self.shooting.fourier_basis(t, self.problem.period)).T
+
+    def tau(self, t) -> np.ndarray:
+        """All active moments tau(t), shape (n_t, N) [force length]."""
+        u = self.control(t)
+        out = np.zeros((u.shape[0], self.problem.filament.N))
+        for c, i in enumerate(self.problem.control_indices):
+            out[:, i - 1] = u[:, c]
+        return out
+
+    def drive(self):
+        """The optimal control as a :class:`nlink_casadi.Drive`."""
+        return fourier_drive(self.problem, self.shooting, self.coefficients)
+
+    def resimulate(self, *, rtol=1e-10, atol=1e-12, n_sub=None, n_gauss=8) -> ShootingReplay:
+        """Replay the control with :func:`nlink_casadi.simulate` from its periodic state and recompute the objective.
+
+        Parameters
+        ----------
+        rtol, atol : float
+            CVODES tolerances of the replay.
+        n_sub : int, optional
+            Sub-intervals of the period for the composite Gauss-Legendre quadrature (default max(4 M, 8 H, 32));
+            the control is smooth, so the rule converges spectrally.
+        n_gauss : int
+            Gauss points per sub-interval.
+        """
+        prob = self.problem
+        fil = prob.filament
+        T = prob.period
+        H, M = self.shooting.harmonics, self.shooting.intervals
+        n_sub = max(4 * M, 8 * H, 32) if n_sub is None else int(n_sub)
+        xg, wg = np.polynomial.legendre.leggauss(int(n_gauss))
+        edges = T * np.arange(n_sub + 1) / n_sub
+        h = T / n_sub
+        t_in = (edges[:-1, None] + h * 0.5 * (xg[None, :] + 1)).ravel()
+        w_in = np.tile(0.5 * h * wg, n_sub)
+        nan = float("nan")
+        failed = dict(trajectory=None, objective=nan, objective_nlp=self.objective, objective_rel_diff=nan,
+                      quantities={k: nan for k in self.quantities}, state_error=nan, periodicity_gap=nan,
+                      success=False)
+        drive = self.drive()
+        try:
+            X0, info = periodic_state(prob, drive, self.X_nodes[0], rtol=rtol, atol=atol)
+        except RuntimeError as exc:
+            return ShootingReplay(**failed, message=str(exc))
+        grid = np.unique(np.concatenate([self.t_nodes, t_in]))
+        theta0, r1 = (X0[:fil.N], X0[fil.N:fil.N + 2]) if fil.base == "free" else (X0, (0.0, 0.0))
+        traj = simulate(fil, theta0, grid, r1=r1, rtol=rtol, atol=atol, drive=drive, actuated=True)
+        if not traj.success:
+            return ShootingReplay(**{**failed, "trajectory": traj}, message=f"the CVODES replay failed: {traj.message}")
+        Xs = traj.X
+        Xi = Xs[np.searchsorted(grid, t_in)]
+        Ui = self.control(t_in)
+        lam = prob.contact_forces(Xi, Ui)
+        values = []
+        if prob.integral_terms:
+            fi = ca.Function("integrands", prob.path_symbols,
+                             [ca.vertcat(*[ca.vec(e) for _, e in prob.integral_terms])])
+            values.append(np.array(fi.map(t_in.size)(Xi.T, Ui.T, lam.T, t_in[None, :]), dtype=float) @ w_in)
+        for terms, X in ((prob.t0_terms, Xs[0]), (prob.tf_terms, Xs[-1])):
+            if terms:
+                fe = ca.Function("ends", [prob.X], [ca.vertcat(*[ca.vec(e) for _, e in terms])])
+                values.append(np.array(fe(X), dtype=float).ravel())
+        pv = np.concatenate(values) if values else np.zeros(0)
+        obj = self._point(prob.objective, pv)
+        quantities = {k: self._point(e, pv) for k, e in prob.quantities.items()}
+        nodes = np.searchsorted(grid, self.t_nodes)
+        Xn = self.X_nodes.copy()
+        state_error = float(np.max(np.abs(Xs[nodes] - Xn)))
+        n_per = fil.N if fil.base == "free" else fil.n_state
+        gap = float(np.max(np.abs(Xs[-1, :n_per] - Xs[0, :n_per])))
+        rel = abs(self.objective - obj) / max(abs(obj), np.finfo(float).tiny)
+        return ShootingReplay(traj, obj, self.objective, rel, quantities, state_error, gap, periodic=info)
+
+
+def _default_coefficients(problem, shooting, amplitude):
+    """u_c = A_c cos(w t) for every control, A_c from the amplitude or the control's constant bound."""
+    n_u, n_c = problem.u.numel(), shooting.n_coefficients
+    C = np.zeros((n_u, n_c))
+    for c in range(n_u):
+        A = amplitude
+        if A is None:
+            A = 1.0
+            for ge, lo, hi in problem.path_constraints:
+                if ge.is_symbolic() and ge.name() == problem.u[c].name() and math.isfinite(hi):
+                    A = min(abs(hi), abs(lo)) if math.isfinite(lo) else abs(hi)
+        C[c, 1] = A
+    return C
+
+
+def solve_shooting(problem, shooting, *, initial_guess=None, guess_amplitude=None, ipopt_options=None,
+                   objective_scale=None, replay_tol=REPLAY_TOL, verify=True) -> ShootingResult:
+    """Transcribe ``problem`` by multiple shooting, solve it with IPOPT and check the optimum by its replay.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        Path constraints may involve the controls only.
+    shooting : MultipleShooting
+    initial_guess : ndarray (n_u, 2H+1) or ShootingResult, optional
+        Fourier coefficients to start from (a result of fewer harmonics is padded with zeros).  Default
+        u_c = A cos(2 pi t / T) with A = ``guess_amplitude``, or the control's constant bound (else 1).  The
+        states at the nodes are those of the periodic motion the guessed control produces.
+    ipopt_options : dict, optional
+        On top of :data:`ocp.transcription.IPOPT_DEFAULTS` and :data:`SHOOTING_IPOPT`.
+    objective_scale : float, optional
+        Scale the objective to about this magnitude at the initial guess.
+    replay_tol : float
+        Relative tolerance on |objective - replay| / |replay| for ``success`` (default 1 %).
+    verify : bool
+        Replay the result (:meth:`ShootingResult.resimulate`) and judge it.
+
+    Returns
+    -------
+    ShootingResult
+    """
+    _require_problem(problem)
+    if not isinstance(shooting, MultipleShooting):
+        raise TypeError(f"shooting must be an ocp.MultipleShooting, got {type(shooting).__name__}")
+    replay_tol = v.positive("replay_tol", replay_tol)
+    v.boolean("verify", verify)
+    start = time.perf_counter()
+    nlp = shooting.transcribe(problem)
+    n_u, n_c = problem.u.numel(), shooting.n_coefficients
+    if initial_guess is None:
+        v.positive("guess_amplitude", guess_amplitude, allow_none=True)
+        C0 = _default_coefficients(problem, shooting, guess_amplitude)
+    else:
+        src = initial_guess.coefficients if isinstance(initial_guess, ShootingResult) else initial_guess
+        src = v.finite_array("initial_guess", src, ndim=2)
+        if src.shape[0] != n_u:
+            raise ValueError(f"initial_guess must have {n_u} rows (one per control), got shape {src.shape}")
+        C0 = np.zeros((n_u, n_c))
+        k = min(n_c, src.shape[1])
+        C0[:, :k] = src[:, :k]
+    w0 = nlp.guess(C0)
+    res = nlp.solve(w0, ipopt_options=ipopt_options, objective_scale=objective_scale)
+    if verify and res.status == "Solve_Succeeded":
+        rep = res.resimulate()
+        res.replay = rep
+        if not rep.success:
+            res.success, res.message = False, rep.message
+        elif rep.objective_rel_diff <= replay_tol:
+            res.success, res.message = True, (f"IPOPT converged and the CVODES replay agrees (relative difference "
+                                              f"{rep.objective_rel_diff:.2e} <= {replay_tol:g})")
+        else:
+            res.success, res.message = False, (f"the objective {res.objective:.6g} and its CVODES replay "
+                                               f"{rep.objective:.6g} differ by {rep.objective_rel_diff:.2e} > "
+                                               f"{replay_tol:g}: tighten rtol/atol of the MultipleShooting")
+    elif verify:
+        res.success = False
+    res.total_time = time.perf_counter() - start
+    return res
+
+
+def optimize_flagellum_shooting(filament: Filament, *, period, torque_bound, harmonics=3, intervals=8, rtol=1e-8,
+                                atol=1e-10, check_points=None, objective="thrust", min_thrust=None,
+                                power_bound=None, guess_amplitude=None, initial_guess=None, ipopt_options=None,
+                                replay_tol=REPLAY_TOL, verify=True) -> ShootingResult:
+    """The pinned-flagellum problem (:func:`ocp.flagellum_problem`) with a base torque of H harmonics, by
+    multiple shooting (:class:`MultipleShooting`, :func:`solve_shooting`).
+
+    Parameters
+    ----------
+    filament : Filament
+        ``base="pinned"``.
+    period : float
+        T > 0 [time].
+    torque_bound : float
+        |tau_1| <= torque_bound [force length], on the check grid (see :attr:`MultipleShooting.overshoot`).
+    harmonics, intervals, rtol, atol, check_points
+        The :class:`MultipleShooting`.
+    objective, min_thrust, power_bound
+        See :func:`ocp.flagellum_problem` (the phase condition is on: the sin(w t) coefficient b_1 is zero).
+    guess_amplitude, initial_guess, ipopt_options, replay_tol, verify
+        See :func:`solve_shooting` (the thrust is scaled to about 50 at the initial guess, as in
+        :func:`ocp.optimize_flagellum`).
+
+    Returns
+    -------
+    ShootingResult
+        ``quantities``: ``thrust``, ``mean_power``; ``replay``: the CVODES check.
+    """
+    shooting = MultipleShooting(harmonics=harmonics, intervals=intervals, rtol=rtol, atol=atol,
+                                check_points=check_points)
+    prob = flagellum_problem(filament, period=period, torque_bound=torque_bound, power_bound=power_bound,
+                             objective=objective, min_thrust=min_thrust)
+    return solve_shooting(prob, shooting, initial_guess=initial_guess, guess_amplitude=guess_amplitude,
+                          ipopt_options=ipopt_options,
+                          objective_scale=THRUST_OBJECTIVE_SCALE if objective == "thrust" else None,
+                          replay_tol=replay_tol, verify=verify)
