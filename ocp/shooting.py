@@ -54,8 +54,11 @@ __all__ = ["MultipleShooting", "ShootingNLP", "ShootingReplay", "ShootingResult"
            "solve_shooting"]
 
 #: IPOPT settings of the shooting NLP on top of the collocation defaults: a limited-memory Hessian (an exact
-#: one would need second-order sensitivities of CVODES).
-SHOOTING_IPOPT = {"hessian_approximation": "limited-memory", "linear_solver": "mumps"}
+#: one would need second-order sensitivities of CVODES), and tol 1e-6 on the scaled KKT error: the NLP functions
+#: carry the integrator's error (rtol 1e-8), and with tol 1e-8 IPOPT stopped at "Solved_To_Acceptable_Level"
+#: (N = 10, H = 3: 26 iterations; N = 40, H = 3: 30 iterations) where tol 1e-6 converged in 12 (N = 10).  The
+#: replay, not IPOPT's tolerance, judges the optimum.
+SHOOTING_IPOPT = {"hessian_approximation": "limited-memory", "linear_solver": "mumps", "tol": 1e-6}
 
 
 @dataclass(frozen=True)
