@@ -167,7 +167,7 @@ class ShootingNLP:
         self.shooting = shooting
         T = problem.period
         M, H = shooting.intervals, shooting.harmonics
-        n_x, n_u, n_l = problem.X.numel(), problem.u.numel(), problem.n_lam
+        n_x, n_u = problem.X.numel(), problem.u.numel()
         n_c = shooting.n_coefficients
         self.n_x, self.n_u, self.n_c, self.M = n_x, n_u, n_c, M
         path_u, path_other = [], []
@@ -194,14 +194,7 @@ class ShootingNLP:
         ode = dt * problem.model.rhs.function(Xs, tau)
         dae = {"x": Xs, "t": s, "p": ca.vertcat(Cs, tk), "ode": ca.densify(ode)}
         if n_q:
-            # contact forces from the local system S lam = b (S symmetric positive definite: LDL^T)
-            S = ca.substitute(ca.jacobian(-problem.residual, problem.lam), problem.lam, ca.SX.zeros(n_l))
-            b = ca.substitute(problem.residual, problem.lam, ca.SX.zeros(n_l))
-            Sb = ca.Function("local_Sb", [problem.X, problem.u], [S, b])
-            S_mx, b_mx = Sb(Xs, u)
-            lam = ca.solve(S_mx, b_mx, "ldl") if n_l else ca.MX(0, 1)
-            fint = ca.Function("integrands", problem.path_symbols, [ca.vertcat(*[ca.vec(e) for _, e in integrals])])
-            dae["quad"] = dt * fint(Xs, u, lam, t)
+            dae["quad"] = dt * _integrand_function(problem)(Xs, u, t)
         # second_order_correction=False: CasADi's default differentiates the Jacobian of the augmented
         # (forward-sensitivity) system once more, through the model's custom Jacobian; without it the forward
         # sensitivities cost 7x less at N = 40 (0.27 s instead of 1.86 s for 14 directions over T/4)
@@ -216,36 +209,73 @@ class ShootingNLP:
         t_nodes = shooting.node_times(T)
         self.t_nodes = t_nodes
         P = ca.vertcat(ca.repmat(ca.vec(CF), 1, M), ca.DM(t_nodes[:M]).T)
-        out = self.integrator.map(M)(x0=XN[:, :M], p=P)
-        g, lbg, ubg = [ca.vec(XN[:, 1:] - out["xf"])], [np.zeros(n_x * M)], [np.zeros(n_x * M)]
-        point_values = []
-        if n_q:
-            point_values.append(ca.sum2(out["qf"]))
-        if problem.t0_terms:
-            point_values.append(ca.Function("at_t0", [problem.X], [ca.vertcat(*[ca.vec(e) for _, e in
-                                                                                 problem.t0_terms])])(XN[:, 0]))
-        if problem.tf_terms:
-            point_values.append(ca.Function("at_tf", [problem.X], [ca.vertcat(*[ca.vec(e) for _, e in
-                                                                                 problem.tf_terms])])(XN[:, M]))
-        pv = ca.vertcat(*point_values) if point_values else ca.MX(0, 1)
+        n_p = n_u * n_c + 1
+        self.interval, self.interval_jacobian = _interval_function(self.integrator, n_x, n_q, n_p)
         psym = problem.point_symbols
         self.point_symbol = ca.vertcat(*[ca.vec(sym) for sym in psym]) if psym else ca.SX(0, 1)
-        self._point_values = ca.Function("point_values", [wv], [pv])
+        fpt = ca.Function("point_constraints", [self.point_symbol],
+                          [ca.vertcat(*[ge for ge, _, _ in problem.point_constraints])])
+        fobj = ca.Function("objective", [self.point_symbol], [problem.objective])
+        t_chk = shooting.check_times(T)
+        fu = ca.Function("path_u", [problem.u], [ca.vertcat(*[ge for ge, _, _ in path_u])]) if path_u else None
+
+        def assemble(xf, qf):
+            """Constraints and point values from the interval ends xf (n_x, M) and quadratures qf (n_q, M)."""
+            g = [ca.vec(XN[:, 1:] - xf)]
+            point_values = [ca.sum2(qf)] if n_q else []
+            for terms, X in ((problem.t0_terms, XN[:, 0]), (problem.tf_terms, XN[:, M])):
+                if terms:
+                    point_values.append(ca.Function("ends", [problem.X], [ca.vertcat(*[ca.vec(e) for _, e in
+                                                                                      terms])])(X))
+            pv = ca.vertcat(*point_values) if point_values else ca.MX(0, 1)
+            if problem.point_constraints:
+                g.append(fpt(pv))
+            if fu is not None:
+                U_chk = ca.mtimes(CF, ca.DM(shooting.fourier_basis(t_chk, T)))  # (n_u, n_chk)
+                g.append(ca.vec(fu.map(t_chk.size)(U_chk)))
+            return ca.vertcat(*g), pv
+
+        xf, qf = self.interval.map(M)(XN[:, :M], P)
+        g_expr, pv = assemble(xf, qf)
+        lbg, ubg = [np.zeros(n_x * M)], [np.zeros(n_x * M)]
         if problem.point_constraints:
-            fpt = ca.Function("point_constraints", [self.point_symbol],
-                              [ca.vertcat(*[ge for ge, _, _ in problem.point_constraints])])
-            g.append(fpt(pv))
             lbg.append(np.array([lo for _, lo, _ in problem.point_constraints]))
             ubg.append(np.array([hi for _, _, hi in problem.point_constraints]))
-        if path_u:
-            t_chk = shooting.check_times(T)
-            U_chk = ca.mtimes(CF, ca.DM(shooting.fourier_basis(t_chk, T)))  # (n_u, n_chk)
-            fu = ca.Function("path_u", [problem.u], [ca.vertcat(*[ge for ge, _, _ in path_u])])
-            g.append(ca.vec(fu.map(t_chk.size)(U_chk)))
+        if fu is not None:
             lbg.append(np.tile([lo for _, lo, _ in path_u], t_chk.size))
             ubg.append(np.tile([hi for _, _, hi in path_u], t_chk.size))
-        fobj = ca.Function("objective", [self.point_symbol], [problem.objective])
-        self.nlp = {"x": wv, "f": problem.sense * fobj(pv), "g": ca.vertcat(*g)}
+        self._point_values = ca.Function("point_values", [wv], [pv])
+        self._objective = ca.Function("objective", [wv], [problem.sense * fobj(pv)])
+        # the constraint Jacobian, assembled from the interval Jacobians (one CVODES call with n_x + n_p
+        # forward sensitivities per interval): the same constraints with every interval replaced by its
+        # linearisation xf_k ~ A_k X_k + B_k c, qf_k ~ Cq_k X_k + Dq_k c, differentiated symbolically.  Left to
+        # CasADi's graph colouring, the Jacobian of the mapped integrator cost twice the interval Jacobians
+        # (N = 40, H = 3, M = 8: 6.5 s for the continuity rows against 3.6 s for the 8 interval Jacobians).
+        A_, B_ = ca.MX.sym("A", n_x, n_x * M), ca.MX.sym("B", n_x, n_p * M)
+        Cq, Dq = ca.MX.sym("Cq", n_q, n_x * M), ca.MX.sym("Dq", n_q, n_p * M)
+        c_vec = ca.vertcat(ca.vec(CF), 0)
+        xf_lin = ca.horzcat(*[ca.mtimes(A_[:, k * n_x:(k + 1) * n_x], XN[:, k])
+                              + ca.mtimes(B_[:, k * n_p:(k + 1) * n_p], c_vec) for k in range(M)])
+        qf_lin = ca.horzcat(*[ca.mtimes(Cq[:, k * n_x:(k + 1) * n_x], XN[:, k])
+                              + ca.mtimes(Dq[:, k * n_p:(k + 1) * n_p], c_vec) for k in range(M)])
+        g_lin, _ = assemble(xf_lin, qf_lin)
+        jac_lin = ca.Function("jac_lin", [wv, A_, B_, Cq, Dq], [ca.jacobian(g_lin, wv)])
+        w_in = ca.MX.sym("w", wv.sparsity())
+        XN_in = ca.reshape(w_in[:n_x * (M + 1)], n_x, M + 1)
+        C_in = ca.reshape(w_in[n_x * (M + 1):], n_u, n_c)
+        P_in = ca.vertcat(ca.repmat(ca.vec(C_in), 1, M), ca.DM(t_nodes[:M]).T)
+        blocks = self.interval_jacobian.map(M)(XN_in[:, :M], P_in, 0, 0)
+        out_g = ca.MX.sym("out_g", g_expr.sparsity())
+        jac_g = ca.Function("jac_shooting_g", [w_in, out_g], [jac_lin(w_in, *blocks)], ["w", "out_g"],
+                            ["jac_g_w"])
+        g_fun = ca.Function("shooting_g", [wv], [g_expr], ["w"], ["g"],
+                            {"custom_jacobian": jac_g, "jac_penalty": 0, "never_inline": True})
+        self._jac_g = jac_g
+        # the objective's gradient is CasADi's adjoint sweep through the integrator (N = 40, H = 3: 1.4 s, against
+        # 3.1 s for the constraint Jacobian).  Making the objective a variable z with z = objective as a
+        # constraint (its derivatives then come with the Jacobian) led IPOPT's limited-memory iteration to the
+        # zero-thrust stationary point (N = 10, H = 3, 109 iterations), so the objective stays as it is.
+        self.nlp = {"x": wv, "f": problem.sense * fobj(pv), "g": g_fun(wv)}
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.n_w = wv.numel()
         self.lbx, self.ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
@@ -269,12 +299,25 @@ class ShootingNLP:
         """The problem's point values (ordered as ``problem.point_symbols``) at w: CVODES quadratures and end values."""
         return np.array(self._point_values(np.asarray(w, dtype=float).ravel()), dtype=float).ravel()
 
+    def oracle(self) -> ca.Function:
+        """The NLP as the Function (x, p) -> (f, g) that IPOPT is built from.
+
+        ``max_num_dir`` is raised so that CasADi's Jacobian of g calls the custom Jacobian once: with the default
+        batches of 64 directions it called it once per batch (N = 40, H = 3, M = 8: 19.8 s instead of 3.1 s).
+        """
+        x, f, g = self.nlp["x"], self.nlp["f"], self.nlp["g"]
+        return ca.Function("nlp", [x, ca.MX.sym("p", 0)], [f, g], ["x", "p"], ["f", "g"],
+                           {"max_num_dir": max(64, 2 * self.n_w)})
+
     def functions(self):
         """(f, g, grad_f, jac_g) as CasADi Functions of w: the NLP's objective, constraints and their exact
         derivatives (CVODES sensitivities), as IPOPT sees them."""
-        x, f, g = self.nlp["x"], self.nlp["f"], self.nlp["g"]
+        x = ca.MX.sym("w", self.n_w)
+        f, g = self.oracle()(x, ca.MX(0, 1))
+        opts = {"max_num_dir": max(64, 2 * self.n_w)}
         return (ca.Function("f", [x], [f]), ca.Function("g", [x], [g]),
-                ca.Function("grad_f", [x], [ca.gradient(f, x)]), ca.Function("jac_g", [x], [ca.jacobian(g, x)]))
+                ca.Function("grad_f", [x], [ca.gradient(f, x)], opts),
+                ca.Function("jac_g", [x], [ca.jacobian(g, x)], opts))
 
     def guess(self, coefficients, *, rtol=1e-9, atol=1e-11):
         """NLP vector from Fourier coefficients (n_u, 2H+1): the states at the nodes are those of the periodic
@@ -314,7 +357,7 @@ class ShootingNLP:
         key = tuple(sorted(opts.items()))
         if self._solver is None or self._solver_key != key:
             try:
-                self._solver = ca.nlpsol("shooting", "ipopt", self.nlp,
+                self._solver = ca.nlpsol("shooting", "ipopt", self.oracle(),
                                          {"ipopt": opts, "print_time": False, "error_on_fail": False,
                                           "calc_lam_p": False})
             except RuntimeError as exc:
@@ -332,7 +375,7 @@ class ShootingNLP:
         w0 = np.asarray(w0, dtype=float).ravel()
         opts = dict(ipopt_options or {})
         if objective_scale is not None and "obj_scaling_factor" not in opts:
-            f0 = abs(float(ca.Function("f", [self.nlp["x"]], [self.nlp["f"]])(w0)))
+            f0 = abs(float(self._objective(w0)))
             if f0 > 0 and np.isfinite(f0):
                 opts["obj_scaling_factor"] = float(np.clip(objective_scale / f0, 1e-3, 1e6))
         solver = self.solver(opts)
@@ -357,6 +400,63 @@ class ShootingNLP:
                        "the last iterate is returned")
         return ShootingResult(self, w, status=status, message=message, stats=stats, solve_time=wall,
                               setup_time=setup + self.build_time)
+
+
+def _interval_function(integ, n_x, n_q, n_p):
+    """(x0, p) -> (xf, qf) of one shooting interval, and its Jacobian (x0, p, out_xf, out_qf) -> (dxf/dx0,
+    dxf/dp, dqf/dx0, dqf/dp) by one CVODES call with n_x + n_p forward sensitivities (identity seeds)."""
+    x0, p = ca.MX.sym("x0", n_x), ca.MX.sym("p", n_p)
+    res = integ(x0=x0, p=p)
+    n_d = n_x + n_p
+    fwd = integ.forward(n_d)
+    seeds = np.eye(n_d)
+    names = fwd.name_in()
+    args = {name: ca.MX(fwd.sparsity_in(k).shape[0], fwd.sparsity_in(k).shape[1]) for k, name in enumerate(names)}
+    args.update({"x0": x0, "p": p, "out_xf": res["xf"], "out_qf": res["qf"],
+                 "fwd_x0": ca.DM(seeds[:n_x, :]), "fwd_p": ca.DM(seeds[n_x:, :])})
+    sens = fwd.call({k: v for k, v in args.items() if k in names})
+    dxf, dqf = sens["fwd_xf"], sens["fwd_qf"]
+    out_xf, out_qf = ca.MX.sym("out_xf", n_x), ca.MX.sym("out_qf", n_q)
+    jac = ca.Function("jac_shooting_step", [x0, p, out_xf, out_qf],
+                      [dxf[:, :n_x], dxf[:, n_x:], dqf[:, :n_x], dqf[:, n_x:]],
+                      ["x0", "p", "out_xf", "out_qf"], ["jac_xf_x0", "jac_xf_p", "jac_qf_x0", "jac_qf_p"])
+    step = ca.Function("shooting_step", [x0, p], [res["xf"], res["qf"]], ["x0", "p"], ["xf", "qf"])
+    return step, jac
+
+
+def _integrand_function(problem):
+    """(X, u, t) -> the problem's integrands (n_q,), with lam solving S(X) lam = b(X, u), and an exact Jacobian.
+
+    The contact forces come from a sparse LDL^T solve (S is symmetric positive definite).  The Jacobian is the
+    implicit-function one, written with n_q right-hand sides: dq/dy = q_y + (S^{-1} q_lam^T)^T r_y for
+    y = (X, u, t), r = b - S lam (d lam/dy = S^{-1} r_y); CasADi's forward AD through the solve would instead
+    solve once per sensitivity direction (n_state + n_p of them).
+    """
+    X, u, lam, t = problem.path_symbols
+    n_l = problem.n_lam
+    e = ca.vertcat(*[ca.vec(ex) for _, ex in problem.integral_terms])
+    r = problem.residual
+    S_sx = ca.substitute(ca.jacobian(-r, lam), lam, ca.SX.zeros(n_l))
+    b_sx = ca.substitute(r, lam, ca.SX.zeros(n_l))
+    parts = ca.Function("integrand_parts", [X, u, t, lam],
+                        [S_sx, b_sx, e, ca.jacobian(e, lam), ca.jacobian(e, X), ca.jacobian(e, u),
+                         ca.jacobian(e, t), ca.jacobian(r, X), ca.jacobian(r, u)])
+    Xm, um, tm = ca.MX.sym("X", X.numel()), ca.MX.sym("u", u.numel()), ca.MX.sym("t")
+    zero = ca.MX.zeros(n_l)
+    S, b = parts(Xm, um, tm, zero)[:2]
+    lam_m = ca.solve(S, b, "ldl") if n_l else ca.MX(0, 1)
+    out = parts(Xm, um, tm, lam_m)
+    q, q_lam, q_X, q_u, q_t, r_X, r_u = out[2:]
+    out_q = ca.MX.sym("out_q", q.sparsity())
+    if n_l:
+        Z = ca.solve(S, ca.densify(q_lam.T), "ldl").T  # q_lam S^{-1}, (n_q, n_lam)
+        jX, ju = q_X + ca.mtimes(Z, r_X), q_u + ca.mtimes(Z, r_u)
+    else:
+        jX, ju = q_X, q_u
+    jac = ca.Function("jac_integrands", [Xm, um, tm, out_q], [jX, ju, q_t], ["X", "u", "t", "out_q"],
+                      ["jac_q_X", "jac_q_u", "jac_q_t"])
+    return ca.Function("integrands", [Xm, um, tm], [q], ["X", "u", "t"], ["q"],
+                       {"custom_jacobian": jac, "jac_penalty": 0, "never_inline": True})
 
 
 def _trapezoid(y, x):
