@@ -24,6 +24,8 @@ import pathlib
 import tempfile
 import time
 
+import numpy as np
+
 import nlink_casadi as nc
 import ocp
 
@@ -31,6 +33,11 @@ FIGURES = pathlib.Path(__file__).resolve().parent / "figures"
 
 #: a wall-time cap per IPOPT solve, so that a solve that does not converge ends as a failure
 IPOPT = {"max_wall_time": 900.0}
+
+
+def _max_abs_u(res, T):
+    """max |tau_1| on 20001 uniform points of the period (the bound holds on each method's own check points)."""
+    return float(np.max(np.abs(res.control(np.linspace(0.0, T, 20001))[:, 0])))
 
 
 def _row(kind, H, res, *, iterations=None, ipopt_time=None):
@@ -65,12 +72,14 @@ def run(N, harmonics, *, Sp=4.0, A=1.0, intervals=8, K=20, collocation=True, ban
                                               ipopt_options=IPOPT)
         row = _row("shooting", H, res)
         row["overshoot_bound"] = res.shooting.overshoot
+        row["max_abs_u"] = _max_abs_u(res, T)
         out["rows"].append(row)
         log(_line(row))
         if collocation:
             res = ocp.optimize_flagellum(fil, period=T, torque_bound=A, K=K, control="fourier", harmonics=H,
                                          ipopt_options=IPOPT)
             row = _collocation_row("collocation", H, res)
+            row["max_abs_u"] = _max_abs_u(res, T)
             out["rows"].append(row)
             log(_line(row))
     if bang_bang:
@@ -95,8 +104,8 @@ def _fmt(v, spec):
 
 def markdown(results):
     lines = ["| N | H | method | success | iterations | s / iteration | total [s] | objective | replay | "
-             "rel. diff | replay / bang-bang | replay / sinusoid |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "rel. diff | replay / bang-bang | replay / sinusoid | max abs tau_1 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for res in results:
         bb = res.get("bang_bang")
         bb_rep = None if bb is None else bb["replay"]
@@ -108,9 +117,10 @@ def markdown(results):
             lines.append(f"| {res['N']} | {'-' if r['H'] is None else r['H']} | {r['method']} | {r['success']} | "
                          f"{r['iterations']} | {r['time_per_iteration']:.2f} | {r['total_time']:.1f} | "
                          f"{r['objective']:.6f} | {_fmt(r['replay'], '.6f')} | {_fmt(r['rel_diff'], '.1e')} | "
-                         f"{_fmt(rb, '.3f')} | {_fmt(rs, '.3f')} |")
+                         f"{_fmt(rb, '.3f')} | {_fmt(rs, '.3f')} | {_fmt(r.get('max_abs_u'), '.5f')} |")
         lines.append(f"| {res['N']} | 1 | best sinusoid (CVODES scan) | - | - | - | {res['sinusoid']['time']:.1f} | "
-                     f"- | {sin:.6f} | - | {_fmt(None if not bb_rep else sin / bb_rep, '.3f')} | 1.000 |")
+                     f"- | {sin:.6f} | - | {_fmt(None if not bb_rep else sin / bb_rep, '.3f')} | 1.000 | "
+                     f"{res['sinusoid']['amplitude']:.5f} |")
     return "\n".join(lines) + "\n"
 
 
