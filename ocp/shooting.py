@@ -17,8 +17,10 @@ where lam solves the local system S(X) lam = b(X, tau) (the contact forces, by a
 integrand).  Constraints: continuity X_{k+1} = F_k(X_k, C); the problem's point constraints with the integrals
 summed over the intervals and the end values at X_0 and X_M (periodicity X_M = X_0 of the flagellum problem is
 one of them); the control-only path constraints (the torque bound) on a uniform check grid of the control.
-CasADi differentiates the integrator exactly (CVODES forward sensitivities), which gives IPOPT its constraint
-Jacobian; the Hessian is IPOPT's limited-memory quasi-Newton approximation.
+CasADi differentiates the integrator exactly: the constraint Jacobian is assembled from one CVODES call per
+interval with n_state + 2H + 2 forward sensitivities (identity seeds), the objective gradient is an adjoint
+sweep; the Hessian is IPOPT's limited-memory quasi-Newton approximation (docs/optimal_control.md, "Multiple
+shooting for few-parameter controls", has the costs).
 
 Every result is replayed with :func:`nlink_casadi.simulate` (CVODES again, but through the package's own
 simulation path, the control as a :class:`nlink_casadi.Drive`) from the periodic state that the control
@@ -189,8 +191,11 @@ class ShootingNLP:
         Cm = ca.reshape(Cs, n_u, n_c)
         basis = ca.vertcat(1, *[f(n * w * t) for n in range(1, H + 1) for f in (ca.cos, ca.sin)])
         u = ca.mtimes(Cm, basis)
-        tau = ca.vertcat(*[ca.MX(0) if isinstance(e, (int, float)) else e
-                           for e in problem.control_inputs([u[c] for c in range(n_u)])["tau"]])
+        inputs = problem.control_inputs([u[c] for c in range(n_u)])
+        if set(inputs) != {"tau"} or problem.model.input_names != ("X", "tau"):
+            raise ValueError("MultipleShooting supports problems whose controls are active moments tau (got model "
+                             f"inputs {sorted(inputs)}); use ocp.Collocation")
+        tau = ca.vertcat(*[ca.MX(0) if isinstance(e, (int, float)) else e for e in inputs["tau"]])
         ode = dt * problem.model.rhs.function(Xs, tau)
         dae = {"x": Xs, "t": s, "p": ca.vertcat(Cs, tk), "ode": ca.densify(ode)}
         if n_q:
