@@ -132,7 +132,8 @@ def test_sensitivities_match_central_differences():
         Gfd[i] = (float(f(w + e)) - float(f(w - e))) / (2 * eps)
         Jfd[:, i] = (np.array(g(w + e)).ravel() - np.array(g(w - e)).ravel()) / (2 * eps)
     # central differences: truncation ~ eps^2 |f'''| ~ 1e-10, rounding ~ 1e-14 / eps ~ 1e-9 (integration at
-    # rtol 1e-12); 1e-6 relative to the largest entry leaves a margin and catches any wrong sensitivity
+    # rtol 1e-12); measured 2e-8 (gradient) and 4e-9 (Jacobian) against entries of size 1: 1e-6 leaves a
+    # margin of 50 and still catches any wrong sensitivity
     assert np.max(np.abs(G - Gfd)) <= 1e-6 * max(np.max(np.abs(G)), 1.0)
     assert np.max(np.abs(J - Jfd)) <= 1e-6 * max(np.max(np.abs(J)), 1.0)
 
