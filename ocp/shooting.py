@@ -59,7 +59,9 @@ __all__ = ["MultipleShooting", "ShootingNLP", "ShootingReplay", "ShootingResult"
 #: one would need second-order sensitivities of CVODES), and tol 1e-6 on the scaled KKT error: the NLP functions
 #: carry the integrator's error (rtol 1e-8), and with tol 1e-8 IPOPT stopped at "Solved_To_Acceptable_Level"
 #: (N = 10, H = 3: 26 iterations; N = 40, H = 3: 30 iterations) where tol 1e-6 converged in 12 (N = 10).  The
-#: replay, not IPOPT's tolerance, judges the optimum.
+#: replay, not IPOPT's tolerance, judges the optimum.  MUMPS rather than the collocation default SPRAL: the NLP
+#: is small (a few hundred variables) and its linear algebra is negligible next to the sensitivities; SPRAL was
+#: not measured here.
 SHOOTING_IPOPT = {"hessian_approximation": "limited-memory", "linear_solver": "mumps", "tol": 1e-6}
 
 
