@@ -48,7 +48,11 @@ def _row(kind, H, res, *, iterations=None, ipopt_time=None):
             "ipopt_time": tt, "time_per_iteration": tt / max(it, 1), "total_time": res.total_time,
             "objective": res.objective, "replay": None if rep is None else rep.objective,
             "rel_diff": None if rep is None else rep.objective_rel_diff, "message": res.message,
-            "coefficients": None if getattr(res, "coefficients", None) is None else res.coefficients.tolist()}
+            "coefficients": None if getattr(res, "coefficients", None) is None else res.coefficients.tolist(),
+            # where IPOPT's time went (last solve): function, gradient and Jacobian evaluations [s] and counts
+            "ipopt_breakdown": {k: res.stats.get(k) for k in ("t_wall_nlp_f", "t_wall_nlp_g", "t_wall_nlp_grad_f",
+                                                               "t_wall_nlp_jac_g", "n_call_nlp_f", "n_call_nlp_g",
+                                                               "n_call_nlp_grad_f", "n_call_nlp_jac_g")}}
 
 
 def _collocation_row(kind, H, res):
