@@ -260,29 +260,50 @@ class ShootingNLP:
         # (N = 40, H = 3, M = 8: 6.5 s for the continuity rows against 3.6 s for the 8 interval Jacobians).
         A_, B_ = ca.MX.sym("A", n_x, n_x * M), ca.MX.sym("B", n_x, n_p * M)
         Cq, Dq = ca.MX.sym("Cq", n_q, n_x * M), ca.MX.sym("Dq", n_q, n_p * M)
-        c_vec = ca.vertcat(ca.vec(CF), 0)
-        xf_lin = ca.horzcat(*[ca.mtimes(A_[:, k * n_x:(k + 1) * n_x], XN[:, k])
-                              + ca.mtimes(B_[:, k * n_p:(k + 1) * n_p], c_vec) for k in range(M)])
-        qf_lin = ca.horzcat(*[ca.mtimes(Cq[:, k * n_x:(k + 1) * n_x], XN[:, k])
-                              + ca.mtimes(Dq[:, k * n_p:(k + 1) * n_p], c_vec) for k in range(M)])
-        g_lin, _ = assemble(xf_lin, qf_lin)
-        jac_lin = ca.Function("jac_lin", [wv, A_, B_, Cq, Dq], [ca.jacobian(g_lin, wv)])
+        # the linearisation about the point w0 where the Jacobian is wanted, with the values xf(w0), qf(w0): the
+        # point constraints and the objective are nonlinear in the integrals, so their derivatives need the
+        # true values, not only the slopes
+        XF0, QF0, W0 = ca.MX.sym("xf0", n_x, M), ca.MX.sym("qf0", n_q, M), ca.MX.sym("w0", wv.sparsity())
+        dX = XN - ca.reshape(W0[:n_x * (M + 1)], n_x, M + 1)
+        dc = ca.vertcat(ca.vec(CF) - W0[n_x * (M + 1):], 0)
+        xf_lin = XF0 + ca.horzcat(*[ca.mtimes(A_[:, k * n_x:(k + 1) * n_x], dX[:, k])
+                                    + ca.mtimes(B_[:, k * n_p:(k + 1) * n_p], dc) for k in range(M)])
+        qf_lin = QF0 + ca.horzcat(*[ca.mtimes(Cq[:, k * n_x:(k + 1) * n_x], dX[:, k])
+                                    + ca.mtimes(Dq[:, k * n_p:(k + 1) * n_p], dc) for k in range(M)])
+        g_lin, pv_lin = assemble(xf_lin, qf_lin)
+        lin_in = [wv, A_, B_, Cq, Dq, XF0, QF0, W0]
+        jac_lin = ca.Function("jac_lin", lin_in, [ca.jacobian(g_lin, wv)])
         w_in = ca.MX.sym("w", wv.sparsity())
         XN_in = ca.reshape(w_in[:n_x * (M + 1)], n_x, M + 1)
         C_in = ca.reshape(w_in[n_x * (M + 1):], n_u, n_c)
         P_in = ca.vertcat(ca.repmat(ca.vec(C_in), 1, M), ca.DM(t_nodes[:M]).T)
-        blocks = self.interval_jacobian.map(M)(XN_in[:, :M], P_in, 0, 0)
+        blocks = list(self.interval_jacobian.map(M)(XN_in[:, :M], P_in, 0, 0))
+        blocks += list(self.interval.map(M)(XN_in[:, :M], P_in))
+        # the interval Jacobians as one numeric Function of w, evaluated through a cache: IPOPT asks for the
+        # objective gradient and the constraint Jacobian at the same point, and both are assembled from them
+        self._blocks = _CachedBlocks(ca.Function("interval_blocks", [w_in], blocks), self.n_w_from(n_x, M, n_u, n_c),
+                                     [(n_x, n_x * M), (n_x, n_p * M), (n_q, n_x * M), (n_q, n_p * M), (n_x, M),
+                                      (n_q, M)])
+        cached = list(self._blocks(w_in)) + [w_in]
         out_g = ca.MX.sym("out_g", g_expr.sparsity())
-        jac_g = ca.Function("jac_shooting_g", [w_in, out_g], [jac_lin(w_in, *blocks)], ["w", "out_g"],
+        jac_g = ca.Function("jac_shooting_g", [w_in, out_g], [jac_lin(w_in, *cached)], ["w", "out_g"],
                             ["jac_g_w"])
         g_fun = ca.Function("shooting_g", [wv], [g_expr], ["w"], ["g"],
                             {"custom_jacobian": jac_g, "jac_penalty": 0, "never_inline": True})
         self._jac_g = jac_g
-        # the objective's gradient is CasADi's adjoint sweep through the integrator (N = 40, H = 3: 1.4 s, against
-        # 3.1 s for the constraint Jacobian).  Making the objective a variable z with z = objective as a
-        # constraint (its derivatives then come with the Jacobian) led IPOPT's limited-memory iteration to the
-        # zero-thrust stationary point (N = 10, H = 3, 109 iterations), so the objective stays as it is.
-        self.nlp = {"x": wv, "f": problem.sense * fobj(pv), "g": g_fun(wv)}
+        # the objective's gradient from the same interval Jacobians (the linearised objective differentiated
+        # symbolically).  CasADi's own gradient is an adjoint sweep through the integrator, which cost 30 % of
+        # IPOPT's time (N = 40) and failed with CV_TOO_MUCH_WORK in CVodeB on the minimum-power objective.
+        # Making the objective a variable z with z = objective as a constraint led IPOPT's limited-memory
+        # iteration to the zero-thrust stationary point (N = 10, H = 3, 109 iterations).
+        f_expr = problem.sense * fobj(pv)
+        jac_f_lin = ca.Function("jac_f_lin", lin_in, [ca.jacobian(problem.sense * fobj(pv_lin), wv)])
+        out_f = ca.MX.sym("out_f")
+        jac_f = ca.Function("jac_shooting_f", [w_in, out_f], [jac_f_lin(w_in, *cached)], ["w", "out_f"],
+                            ["jac_f_w"])
+        f_fun = ca.Function("shooting_f", [wv], [f_expr], ["w"], ["f"],
+                            {"custom_jacobian": jac_f, "jac_penalty": 0, "never_inline": True})
+        self.nlp = {"x": wv, "f": f_fun(wv), "g": g_fun(wv)}
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.n_w = wv.numel()
         self.lbx, self.ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
@@ -290,6 +311,11 @@ class ShootingNLP:
         self._solver, self._solver_key = None, None
 
     # -- bookkeeping -------------------------------------------------------------------------------------
+    @staticmethod
+    def n_w_from(n_x, M, n_u, n_c) -> int:
+        """Number of NLP variables n_x (M+1) + n_u (2H+1)."""
+        return n_x * (M + 1) + n_u * n_c
+
     def unpack(self, w):
         """(X_nodes (M+1, n_x), coefficients (n_u, 2H+1)) of an NLP vector."""
         w = np.asarray(w, dtype=float).ravel()
@@ -407,6 +433,39 @@ class ShootingNLP:
                        "the last iterate is returned")
         return ShootingResult(self, w, status=status, message=message, stats=stats, solve_time=wall,
                               setup_time=setup + self.build_time)
+
+
+class _CachedBlocks(ca.Callback):
+    """w -> the interval Jacobians (A, B, Cq, Dq), computed by ``fn`` and kept for the last two w."""
+
+    def __init__(self, fn, n_w, shapes):
+        ca.Callback.__init__(self)
+        self._fn, self._n_w, self._shapes = fn, n_w, shapes
+        self._store = {}
+        self.evaluations = 0
+        self.construct("cached_interval_blocks", {})
+
+    def get_n_in(self):
+        return 1
+
+    def get_n_out(self):
+        return len(self._shapes)
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self._n_w, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(*self._shapes[i])
+
+    def eval(self, arg):
+        w = np.array(arg[0], dtype=float).ravel()
+        key = w.tobytes()
+        if key not in self._store:
+            if len(self._store) >= 2:
+                self._store.pop(next(iter(self._store)))
+            self._store[key] = [ca.DM(v) for v in self._fn(w)]
+            self.evaluations += 1
+        return self._store[key]
 
 
 def _interval_function(integ, n_x, n_q, n_p):

@@ -110,12 +110,16 @@ def test_one_harmonic_reproduces_the_best_sinusoid(shooting):
     assert res.replay.quantities["mean_power"] == pytest.approx(sin["mean_power"], rel=1e-4)
 
 
-def test_sensitivities_match_central_differences():
+@pytest.mark.parametrize("objective", ["thrust", "power"])
+def test_sensitivities_match_central_differences(objective):
     # casadi #4383: integrator sensitivities were wrong for some settings; check the NLP's gradient and
-    # constraint Jacobian (CVODES forward/adjoint sensitivities) at a random point against central differences
+    # constraint Jacobian (assembled from CVODES forward sensitivities) at a random point against central
+    # differences.  The power problem has a nonlinear point constraint (thrust >= min_thrust), the thrust problem
+    # a nonlinear objective (the thrust along the normalised mean chord).
     fil = nc.Filament(4, base="pinned")
     T4 = 2 * math.pi / fil.omega_for_sperm_number(SP)
-    prob = ocp.flagellum_problem(fil, period=T4, torque_bound=A)
+    kw = {"objective": "power", "min_thrust": 1e-3} if objective == "power" else {}
+    prob = ocp.flagellum_problem(fil, period=T4, torque_bound=A, **kw)
     ms = ocp.MultipleShooting(harmonics=2, intervals=3, rtol=1e-12, atol=1e-14)
     nlp = ms.transcribe(prob)
     rng = np.random.default_rng(7)
@@ -136,6 +140,21 @@ def test_sensitivities_match_central_differences():
     # margin of 50 and still catches any wrong sensitivity
     assert np.max(np.abs(G - Gfd)) <= 1e-6 * max(np.max(np.abs(G)), 1.0)
     assert np.max(np.abs(J - Jfd)) <= 1e-6 * max(np.max(np.abs(J)), 1.0)
+
+
+def test_minimum_power_reproduces_the_sinusoid():
+    # the dual: least mean power for the thrust of tau_1 = A' cos(w t), A' = A / sqrt(2).  Linear theory makes
+    # thrust and power quadratic forms diagonal in the harmonics with the fundamental the most efficient, so the
+    # optimum over H = 2 harmonics is that sinusoid; its power comes from sinusoid_performance (CVODES, no
+    # optimiser).  The measured agreement is 2e-6; 1e-4 allows for the nonlinear (finite-amplitude) terms.
+    amp = A / math.sqrt(2)
+    ref = ocp.sinusoid_performance(FIL, period=T, amplitude=amp)
+    res = ocp.optimize_flagellum_shooting(FIL, period=T, torque_bound=A, harmonics=2, intervals=4,
+                                          objective="power", min_thrust=ref["thrust"], guess_amplitude=amp)
+    assert res.success, res.message
+    assert res.replay.quantities["mean_power"] == pytest.approx(ref["mean_power"], rel=1e-4)
+    assert res.replay.quantities["thrust"] >= ref["thrust"] * (1 - 1e-6)
+    np.testing.assert_allclose(res.coefficients[0], [0.0, amp, 0.0, 0.0, 0.0], atol=1e-3)
 
 
 @pytest.mark.parametrize("kw, name", [({"harmonics": 0}, "harmonics"), ({"harmonics": -1}, "harmonics"),
