@@ -17,9 +17,9 @@ where lam solves the local system S(X) lam = b(X, tau) (the contact forces, by a
 integrand).  Constraints: continuity X_{k+1} = F_k(X_k, C); the problem's point constraints with the integrals
 summed over the intervals and the end values at X_0 and X_M (periodicity X_M = X_0 of the flagellum problem is
 one of them); the control-only path constraints (the torque bound) on a uniform check grid of the control.
-CasADi differentiates the integrator exactly: the constraint Jacobian is assembled from one CVODES call per
-interval with n_state + 2H + 2 forward sensitivities (identity seeds), the objective gradient is an adjoint
-sweep; the Hessian is IPOPT's limited-memory quasi-Newton approximation (docs/optimal_control.md, "Multiple
+CasADi differentiates the integrator exactly: the constraint Jacobian and the objective gradient are assembled
+from one CVODES call per interval with n_state + 2H + 2 forward sensitivities (identity seeds, cached between
+the two); the Hessian is IPOPT's limited-memory quasi-Newton approximation (docs/optimal_control.md, "Multiple
 shooting for few-parameter controls", has the costs).
 
 Every result is replayed with :func:`nlink_casadi.simulate` (CVODES again, but through the package's own
@@ -294,8 +294,6 @@ class ShootingNLP:
         # the objective's gradient from the same interval Jacobians (the linearised objective differentiated
         # symbolically).  CasADi's own gradient is an adjoint sweep through the integrator, which cost 30 % of
         # IPOPT's time (N = 40) and failed with CV_TOO_MUCH_WORK in CVodeB on the minimum-power objective.
-        # Making the objective a variable z with z = objective as a constraint led IPOPT's limited-memory
-        # iteration to the zero-thrust stationary point (N = 10, H = 3, 109 iterations).
         f_expr = problem.sense * fobj(pv)
         jac_f_lin = ca.Function("jac_f_lin", lin_in, [ca.jacobian(problem.sense * fobj(pv_lin), wv)])
         out_f = ca.MX.sym("out_f")
