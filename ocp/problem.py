@@ -28,13 +28,19 @@ import numpy as np
 
 from nlink_casadi import Filament, build_model
 
-__all__ = ["OptimalControlProblem"]
+__all__ = ["OptimalControlProblem", "depends_only_on"]
 
 
 def _positive(name, value):
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
+
+
+def depends_only_on(expr, syms) -> bool:
+    """True if every symbol of the expression ``expr`` is one of the symbols in ``syms`` (SX vectors)."""
+    names = {s.name() for a in syms for s in ca.symvar(a)}
+    return all(s.name() in names for s in ca.symvar(ca.SX(expr)))
 
 
 class OptimalControlProblem:

@@ -24,11 +24,11 @@ import time
 import casadi as ca
 import numpy as np
 
-from nlink_casadi import Drive, Filament, build_model, linear_periodic_state, simulate
+from nlink_casadi import Drive, Filament, build_model, simulate
 from nlink_casadi.actuation import base_torque
 
 from .problem import OptimalControlProblem
-from .result import control_drive, graded_gauss, periodic_state
+from .result import control_drive, graded_gauss, periodic_motion
 from .transcription import Collocation
 
 __all__ = [
@@ -578,7 +578,6 @@ def _consistent_guess(prob, tr, drive):
     displacement) its initial infeasibility was 508, against 0.13 with this guess.
     """
     T = prob.period
-    fil = prob.filament
     col = tr.colloc
     t = ca.MX.sym("t")
     tau_fn = ca.Function("tau", [t], [drive.expressions(t, ca.DM(drive.values))["tau"]])
@@ -592,32 +591,9 @@ def _consistent_guess(prob, tr, drive):
     K, n_uc = col.K, col.n_control_nodes
     U = control(ctrl).reshape(K, n_uc, -1)
     held = control_drive(tr, U)
-    x0 = np.asarray(linear_periodic_state(fil, held, T), dtype=float).ravel()
-    x0 = np.concatenate([x0, np.zeros(fil.n_state - x0.size)])  # a free base: the angles, then r_1(0) = 0
-    X0, _ = periodic_state(prob, held, x0, rtol=1e-8, atol=1e-10, tol=1e-7, max_periods=8)
     fine = np.linspace(0.0, T, 8 * K + 1)
     grid = np.unique(np.concatenate([starts, coll, fine]))
-    if fil.base == "free":
-        traj = simulate(fil, X0[:fil.N], grid, r1=X0[fil.N:], rtol=1e-8, atol=1e-10, drive=held, actuated=True)
-    else:
-        traj = simulate(fil, X0, grid, rtol=1e-8, atol=1e-10, drive=held, actuated=True)
-    if not traj.success:
-        raise RuntimeError(f"the initial-guess simulation failed: {traj.message}")
-    XX = traj.X.copy()
-    N = fil.N
-    if fil.base == "free":  # r_1(0) = 0 and the displacement per period along +x
-        XX[:, N:N + 2] -= XX[0, N:N + 2]
-        phi = math.atan2(XX[-1, N + 1], XX[-1, N])
-        c, s = math.cos(phi), math.sin(phi)
-        r = XX[:, N:N + 2].copy()
-        XX[:, N], XX[:, N + 1] = c * r[:, 0] + s * r[:, 1], -s * r[:, 0] + c * r[:, 1]
-        XX[:, :N] -= phi
-    else:  # the mean chord along +x
-        pts = traj.points()
-        chord = pts[:, -1, :] - pts[:, 0, :]
-        dt = np.diff(grid)
-        m = 0.5 * ((chord[1:] + chord[:-1]) * dt[:, None]).sum(axis=0)
-        XX[:, :N] -= math.atan2(m[1], m[0])
+    XX = periodic_motion(prob, held, grid, rtol=1e-8, atol=1e-10, tol=1e-7, max_periods=8)
 
     def state(ts):
         pos = np.searchsorted(grid, np.asarray(ts, dtype=float))

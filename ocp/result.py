@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from nlink_casadi import Drive, simulate
+from nlink_casadi import Drive, linear_periodic_state, simulate
 
 from .lagrange import lagrange_basis, lagrange_poly
 
-__all__ = ["OCPResult", "Replay", "control_drive", "graded_gauss", "periodic_state"]
+__all__ = ["OCPResult", "Replay", "control_drive", "fourier_drive", "graded_gauss", "periodic_motion",
+           "periodic_state"]
 
 
 def control_drive(transcribed, U) -> Drive:
@@ -32,7 +34,7 @@ def control_drive(transcribed, U) -> Drive:
         if U.ndim == 3:  # values at the collocation points: their least-squares coefficients
             basis = col.fourier_basis(col.node_times(T)[1], T)
             U = np.linalg.lstsq(basis.T, U.reshape(-1, n_u), rcond=None)[0].T
-        return _fourier_drive(prob, col, U)
+        return fourier_drive(prob, col.harmonics, U)
     starts = col.node_times(T)[0]
     key = ("ocp-control", type(prob).__name__, col.control, col.scheme, col.degree, K, T, col.mesh,
            prob.control_indices, prob.filament.N)
@@ -123,22 +125,73 @@ def periodic_state(problem, drive, x0, *, rtol=1e-10, atol=1e-12, tol=1e-9, max_
     return best[1], {"periods": len(history), "gap": best[0], "converged": best[0] <= tol, "history": history}
 
 
+def periodic_motion(problem, drive, grid, *, rtol=1e-8, atol=1e-10, tol=1e-7, max_periods=8) -> np.ndarray:
+    """States of the periodic motion that ``drive`` produces, at the times ``grid``, in the problems' gauges.
+
+    The periodic state is found by :func:`periodic_state` from the linearised periodic state
+    (:func:`nlink_casadi.linear_periodic_state`); one period is simulated with CVODES and output at ``grid``.
+    Gauges (rigid motions are exact symmetries): a pinned filament is rotated so that its mean chord lies on
+    +x; a free one is translated to r_1(0) = 0 and rotated so that its displacement per period points along +x.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+    drive : Drive
+        Periodic with ``problem.period``.
+    grid : array_like (n,)
+        Increasing output times covering [0, T] (the chord mean uses the trapezoid rule on them).
+
+    Returns
+    -------
+    ndarray (n, n_state)
+    """
+    fil = problem.filament
+    N = fil.N
+    T = problem.period
+    grid = np.asarray(grid, dtype=float)
+    x0 = np.asarray(linear_periodic_state(fil, drive, T), dtype=float).ravel()
+    x0 = np.concatenate([x0, np.zeros(fil.n_state - x0.size)])  # a free base: the angles, then r_1(0) = 0
+    X0, _ = periodic_state(problem, drive, x0, rtol=rtol, atol=atol, tol=tol, max_periods=max_periods)
+    if fil.base == "free":
+        traj = simulate(fil, X0[:N], grid, r1=X0[N:], rtol=rtol, atol=atol, drive=drive, actuated=True)
+    else:
+        traj = simulate(fil, X0, grid, rtol=rtol, atol=atol, drive=drive, actuated=True)
+    if not traj.success:
+        raise RuntimeError(f"the simulation of the periodic motion failed: {traj.message}")
+    XX = traj.X.copy()
+    if fil.base == "free":
+        XX[:, N:N + 2] -= XX[0, N:N + 2]
+        phi = math.atan2(XX[-1, N + 1], XX[-1, N])
+        c, s = math.cos(phi), math.sin(phi)
+        r = XX[:, N:N + 2].copy()
+        XX[:, N], XX[:, N + 1] = c * r[:, 0] + s * r[:, 1], -s * r[:, 0] + c * r[:, 1]
+    else:
+        pts = traj.points()
+        chord = pts[:, -1, :] - pts[:, 0, :]
+        m = 0.5 * ((chord[1:] + chord[:-1]) * np.diff(grid)[:, None]).sum(axis=0)
+        phi = math.atan2(m[1], m[0])
+    XX[:, :N] -= phi
+    return XX
+
+
 def _place(prob, u):
     inputs = prob.control_inputs(u)
     return {name: ca.vertcat(*[ca.MX(v) if isinstance(v, (int, float)) else v for v in val])
             for name, val in inputs.items()}
 
 
-def _fourier_drive(prob, col, C):
-    """The drive of Fourier coefficients C (n_u, 2H+1) (order of :meth:`Collocation.fourier_basis`)."""
-    C = np.asarray(C, dtype=float)
+def fourier_drive(problem, harmonics, coefficients) -> Drive:
+    """The control of Fourier coefficients (n_u, 2H+1) as a :class:`nlink_casadi.Drive`, periodic with the
+    problem's period (coefficient order of :meth:`Collocation.fourier_basis`: 1, cos wt, sin wt, ...)."""
+    prob = problem
+    C = np.asarray(coefficients, dtype=float).reshape(prob.u.numel(), 2 * int(harmonics) + 1)
     n_u, n_c = C.shape
     w = 2 * np.pi / prob.period
-    key = ("ocp-fourier", type(prob).__name__, col.harmonics, prob.period, prob.control_indices, prob.filament.N)
+    key = ("ocp-fourier", type(prob).__name__, int(harmonics), prob.period, prob.control_indices, prob.filament.N)
 
     def build(t, p):
         Pm = ca.reshape(p, n_u, n_c)
-        basis = [1] + [f(n * w * t) for n in range(1, col.harmonics + 1) for f in (ca.cos, ca.sin)]
+        basis = [1] + [f(n * w * t) for n in range(1, int(harmonics) + 1) for f in (ca.cos, ca.sin)]
         u = [sum(Pm[c, j] * basis[j] for j in range(n_c)) for c in range(n_u)]
         return _place(prob, u)
 

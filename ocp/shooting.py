@@ -39,17 +39,16 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
-from nlink_casadi import Filament, linear_periodic_state, simulate
+from nlink_casadi import Filament, simulate
 from nlink_casadi import validation as v
 
-from .problem import OptimalControlProblem
+from .problem import OptimalControlProblem, depends_only_on
 from .ready_made import REPLAY_TOL, THRUST_OBJECTIVE_SCALE, flagellum_problem
-from .result import control_drive, periodic_state
+from .result import fourier_drive, periodic_motion, periodic_state
 from .transcription import IPOPT_DEFAULTS, Collocation
 
 __all__ = ["MultipleShooting", "ShootingNLP", "ShootingReplay", "ShootingResult", "optimize_flagellum_shooting",
@@ -139,11 +138,6 @@ def _require_problem(problem):
     problem.validate()
 
 
-def _depends_only_on(expr, syms):
-    names = {s.name() for a in syms for s in ca.symvar(a)}
-    return all(s.name() in names for s in ca.symvar(ca.SX(expr)))
-
-
 class ShootingNLP:
     """The multiple-shooting NLP of one problem under one :class:`MultipleShooting`.
 
@@ -176,7 +170,7 @@ class ShootingNLP:
         self.n_x, self.n_u, self.n_c, self.M = n_x, n_u, n_c, M
         path_u, path_other = [], []
         for ge, lo, hi in problem.path_constraints:
-            (path_u if _depends_only_on(ge, [problem.u]) else path_other).append((ge, lo, hi))
+            (path_u if depends_only_on(ge, [problem.u]) else path_other).append((ge, lo, hi))
         if path_other:
             raise ValueError("MultipleShooting supports path constraints on the controls alone (imposed on a check "
                              f"grid); this problem has {len(path_other)} on states or forces (use ocp.Collocation)")
@@ -352,30 +346,13 @@ class ShootingNLP:
 
     def guess(self, coefficients, *, rtol=1e-9, atol=1e-11):
         """NLP vector from Fourier coefficients (n_u, 2H+1): the states at the nodes are those of the periodic
-        motion the control produces (CVODES, Newton on the period map), rotated for a pinned base so that the
-        mean chord lies on +x (a rigid rotation of a pinned filament is an exact symmetry), with r_1(0) = 0 for
-        a free base."""
+        motion the control produces, in the problem's gauges (:func:`ocp.result.periodic_motion`)."""
         prob = self.problem
-        fil = prob.filament
         T = prob.period
         C = np.asarray(coefficients, dtype=float).reshape(self.n_u, self.n_c)
-        drive = fourier_drive(prob, self.shooting, C)
-        x0 = linear_periodic_state(fil, drive, T)
-        X0, _ = periodic_state(prob, drive, x0, rtol=rtol, atol=atol, tol=1e-8, max_periods=10)
-        fine = np.linspace(0.0, T, 16 * self.M + 1)
-        grid = np.unique(np.concatenate([self.t_nodes, fine]))
-        theta0, r1 = (X0[:fil.N], X0[fil.N:]) if fil.base == "free" else (X0, (0.0, 0.0))
-        traj = simulate(fil, theta0, grid, r1=r1, rtol=rtol, atol=atol, drive=drive, actuated=True)
-        if not traj.success:
-            raise RuntimeError(f"the initial-guess simulation failed: {traj.message}")
-        XX = traj.X.copy()
-        if fil.base == "pinned":
-            pts = traj.points()
-            chord = pts[:, -1, :] - pts[:, 0, :]
-            m = _trapezoid(chord, grid)
-            XX[:, :fil.N] -= math.atan2(m[1], m[0])
-        else:
-            XX[:, fil.N:fil.N + 2] -= XX[0, fil.N:fil.N + 2]
+        drive = fourier_drive(prob, self.shooting.harmonics, C)
+        grid = np.unique(np.concatenate([self.t_nodes, np.linspace(0.0, T, 16 * self.M + 1)]))
+        XX = periodic_motion(prob, drive, grid, rtol=rtol, atol=atol, tol=1e-8, max_periods=10)
         pos = np.searchsorted(grid, self.t_nodes)
         return self.pack(XX[np.clip(pos, 0, grid.size - 1)], C)
 
@@ -523,20 +500,6 @@ def _integrand_function(problem):
                        {"custom_jacobian": jac, "jac_penalty": 0, "never_inline": True})
 
 
-def _trapezoid(y, x):
-    """int y dx over the rows of y (n, ...) by the trapezoid rule (numpy-1.23-safe)."""
-    y = np.asarray(y, dtype=float)
-    dx = np.diff(np.asarray(x, dtype=float))
-    return np.tensordot(dx, 0.5 * (y[1:] + y[:-1]), axes=(0, 0))
-
-
-def fourier_drive(problem, shooting, coefficients):
-    """The control of Fourier coefficients (n_u, 2H+1) as a :class:`nlink_casadi.Drive` (the package's replay
-    drive, :func:`ocp.result.control_drive`, on a one-interval Fourier collocation of the same harmonics)."""
-    holder = SimpleNamespace(problem=problem, colloc=shooting._collocation())
-    return control_drive(holder, np.asarray(coefficients, dtype=float).reshape(problem.u.numel(), -1))
-
-
 @dataclass(frozen=True)
 class ShootingReplay:
     """The optimal Fourier control replayed with :func:`nlink_casadi.simulate` over one period of its periodic
@@ -660,7 +623,7 @@ class ShootingResult:
 
     def drive(self):
         """The optimal control as a :class:`nlink_casadi.Drive`."""
-        return fourier_drive(self.problem, self.shooting, self.coefficients)
+        return fourier_drive(self.problem, self.shooting.harmonics, self.coefficients)
 
     def resimulate(self, *, rtol=1e-10, atol=1e-12, n_sub=None, n_gauss=8) -> ShootingReplay:
         """Replay the control with :func:`nlink_casadi.simulate` from its periodic state and recompute the objective.

@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from .lagrange import lagrange_basis, lagrange_poly
+from .problem import depends_only_on
 from .result import OCPResult
 
 __all__ = ["Collocation", "TranscribedProblem", "lagrange_basis", "lagrange_poly"]
@@ -369,8 +370,8 @@ class TranscribedProblem:
                 raise ValueError(f"contradictory bounds on {gexpr}: the constraints exclude every value "
                                  f"(lower {lbx[idx].max()} > upper {ubx[idx].min()})")
         # general path constraints: control-only ones at control nodes, others at collocation points
-        u_only = [(ge, lo, hi) for ge, lo, hi in path_general if self._depends_only_on(ge, [u])]
-        other = [(ge, lo, hi) for ge, lo, hi in path_general if not self._depends_only_on(ge, [u])]
+        u_only = [(ge, lo, hi) for ge, lo, hi in path_general if depends_only_on(ge, [u])]
+        other = [(ge, lo, hi) for ge, lo, hi in path_general if not depends_only_on(ge, [u])]
         if u_only:
             fu = _sx_fun("path_u", [u], [ge for ge, _, _ in u_only])
             if self.fourier:  # a Fourier control is checked on a uniform grid of 8 points per harmonic as well
@@ -474,10 +475,6 @@ class TranscribedProblem:
                     return (tag, i)
         return None
 
-    @staticmethod
-    def _depends_only_on(expr, syms):
-        names = {s.name() for a in syms for s in ca.symvar(a)}
-        return all(s.name() in names for s in ca.symvar(expr))
 
     def unpack(self, w):
         """Split a numeric NLP vector into (X_start (K+1, n_x), X_coll (K, d, n_x), lam (K, d, n_lam),
