@@ -33,7 +33,16 @@ from .ready_made import (
     switch_fractions,
     transient_periods,
 )
-from .result import OCPResult, Replay, control_drive, fourier_drive, periodic_motion, periodic_state
+from .result import (
+    OCPResult,
+    Replay,
+    control_drive,
+    fourier_drive,
+    interval_states,
+    periodic_motion,
+    periodic_state,
+    replay_levels,
+)
 from .shooting import (
     MultipleShooting,
     ShootingNLP,
@@ -47,9 +56,10 @@ from .transcription import Collocation, TranscribedProblem
 __all__ = [
     "MagneticOptimum", "best_sinusoidal_field", "magnetic_swimmer_problem", "optimize_magnetic_swimmer",
     "Collocation", "MeshStudy", "OCPResult", "OptimalControlProblem", "REPLAY_TOL", "Replay", "TranscribedProblem",
-    "best_sinusoid", "control_drive", "flagellum_problem", "fourier_drive", "mesh_study", "optimize_flagellum",
-    "optimize_swimmer", "periodic_motion", "periodic_state", "refine_mesh", "sinusoid_drive", "sinusoid_performance",
-    "solve_problem", "swimmer_problem",
+    "best_sinusoid", "control_drive", "flagellum_problem", "fourier_drive", "interval_states", "mesh_study",
+    "optimize_flagellum", "optimize_swimmer", "periodic_motion", "periodic_state", "refine_mesh", "replay_levels",
+    "sinusoid_drive",
+    "sinusoid_performance", "solve_problem", "swimmer_problem",
     "swimmer_sinusoid_drive", "swimmer_sinusoid_performance", "switch_fractions", "transient_periods",
     "MultipleShooting", "ShootingNLP", "ShootingReplay", "ShootingResult", "optimize_flagellum_shooting",
     "solve_shooting",

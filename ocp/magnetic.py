@@ -131,8 +131,8 @@ class MagneticSwimmerProblem(OptimalControlProblem):
     """
 
     def __init__(self, filament: Filament, *, period: float, link_moments, head_moment=None):
-        # the parent's __init__ builds an actuated model (tau controls): this one sets the same attributes from
-        # the magnetic model instead
+        # the parent's __init__ builds an actuated model (tau controls); this one gives the shared set-up
+        # (OptimalControlProblem._set_model) the magnetic model instead
         _free_filament(filament)
         self.filament = filament
         self.period = v.positive("period", period, unit=" [time]")
@@ -140,29 +140,16 @@ class MagneticSwimmerProblem(OptimalControlProblem):
         self.link_moments = np.asarray(link_moments, dtype=float)
         self.head_moment = None if head_moment is None else np.asarray(head_moment, dtype=float)
         names = ("field", "magnetisation") + (("head_moment",) if filament.head is not None else ())
-        self.model = build_model(filament, inputs=names)
-        fn = self.model.implicit
-        N = filament.N
-        self.n_lam = fn.size1_in(fn.n_in() - 1)
-        self.X = ca.SX.sym("X", filament.n_state)
-        self.u = ca.SX.sym("u", 2)
-        self.lam = ca.SX.sym("lam", self.n_lam)
-        self.t = ca.SX.sym("t")
-        self.tau = ca.SX.zeros(N)
-        args = {"X": self.X, "field": self.u, "magnetisation": ca.DM(self.link_moments), "lam": self.lam}
-        if filament.head is not None:
-            args["head_moment"] = ca.DM(self.head_moment)
-        out = fn.call(args)
-        self.residual, self.xdot, self.forces, self.moments = (out[k] for k in ("residual", "xdot", "forces",
-                                                                                 "moments"))
-        self.theta = self.X[:N]
-        self.points, self.energy, self.dissipation, self.power = (out[k] for k in ("points", "energy",
-                                                                                    "dissipation", "power"))
-        self._integrals, self._t0, self._tf, self._path, self._point = [], [], [], [], []
-        self._objective = None
-        self._sense = None
-        self.quantities = {}
-        self._lam_solver = None  # built by OptimalControlProblem.contact_forces on first use
+        model = build_model(filament, inputs=names)
+        u = ca.SX.sym("u", 2)
+
+        def call(X, lam):
+            args = {"X": X, "field": u, "magnetisation": ca.DM(self.link_moments), "lam": lam}
+            if filament.head is not None:
+                args["head_moment"] = ca.DM(self.head_moment)
+            return model.implicit.call(args)
+
+        self._set_model(model, u, ca.SX.zeros(filament.N), call)
 
     def control_inputs(self, u):
         """The model inputs the controls fill: the field (B_x, B_y) and the constant moments."""

@@ -37,6 +37,16 @@ def _positive(name, value):
     return float(value)
 
 
+def _active_power(filament, tau, omega):
+    """Power of the active moments for link rates ``omega`` (N,): -sum_{i>=2} (w_i - w_{i-1}) tau_i, and
+    -w_1 tau_1 for a pinned base (the sign convention of :func:`nlink_casadi.mechanics` energy outputs)."""
+    N = filament.N
+    power = -ca.dot(omega[1:N] - omega[0:N - 1], tau[1:N]) if N > 1 else ca.SX(0)
+    if filament.base == "pinned":
+        power = power - omega[0] * tau[0]
+    return power
+
+
 def depends_only_on(expr, syms) -> bool:
     """True if every symbol of the expression ``expr`` is one of the symbols in ``syms`` (SX vectors)."""
     names = {s.name() for a in syms for s in ca.symvar(a)}
@@ -76,6 +86,17 @@ class OptimalControlProblem:
     power : SX scalar
         Power delivered by the active moments, ``-sum_i (thetadot_i - thetadot_{i-1}) tau_i`` (thetadot_0 = 0
         for a pinned base); its period mean equals the mean dissipation on a periodic motion.
+    Xdot : SX (n_state,)
+        The state rate as a symbol of its own, for integrands (:meth:`integral`): the collocation transcribes
+        it as the derivative of the interval's state polynomial, replays and shooting as the model's ``xdot``.
+        The two agree on a feasible point; they differ in conditioning.  The model's rate of a short link
+        solves a moment balance divided by its rotational drag c_perp h^3 / 12, so ``xdot`` changes by
+        O(N^3) per unit change of the neighbouring angles, and so does ``power``; the polynomial derivative
+        is linear in the collocation states with O(K) coefficients.
+    power_from_rates : SX scalar
+        ``power`` with the active moments' part written with ``Xdot`` instead of ``xdot`` (loads keep the
+        model's expression).  The minimum-power problems integrate this form (see
+        :func:`ocp.flagellum_problem`).
     """
 
     def __init__(self, filament: Filament, *, period: float, controls=(1,)):
@@ -98,27 +119,39 @@ class OptimalControlProblem:
             raise ValueError(f"controls must be distinct indices in {first}..{filament.N} for base="
                              f"{filament.base!r} (tau_1 acts only on a pinned base), got {controls!r}")
         self.control_indices = controls
-        self.model = build_model(filament, actuated=True)
-        fn = self.model.implicit
+        u = ca.SX.sym("u", len(controls))
+        tau = ca.SX.zeros(filament.N)
+        for k, i in enumerate(controls):
+            tau[i - 1] = u[k]
+        model = build_model(filament, actuated=True)
+        fn = model.implicit
+        self._set_model(model, u, tau, lambda X, lam: dict(zip(fn.name_out(), fn(X, tau, lam))))
+
+    def _set_model(self, model, u, tau, call):
+        """The attributes every problem shares, from the model's implicit form ``call(X, lam) -> dict`` of its
+        outputs (the controls ``u`` and the moments ``tau`` already placed in its inputs)."""
+        filament = self.filament
         N = filament.N
+        fn = model.implicit
+        self.model = model
         self.n_lam = fn.size1_in(fn.n_in() - 1)
         self.X = ca.SX.sym("X", filament.n_state)
-        self.u = ca.SX.sym("u", len(controls))
+        self.u = u
         self.lam = ca.SX.sym("lam", self.n_lam)
         self.t = ca.SX.sym("t")
-        tau = ca.SX.zeros(N)
-        for k, i in enumerate(controls):
-            tau[i - 1] = self.u[k]
+        self.Xdot = ca.SX.sym("Xdot", filament.n_state)
         self.tau = tau
         # the model's own expressions (nlink_casadi.mechanics): dynamics residual, rates, forces, moments,
-        # positions, energy, dissipation and the power of the active moments
-        out = dict(zip(fn.name_out(), fn(self.X, tau, self.lam)))
+        # positions, energy, dissipation and the power of every external agent
+        out = call(self.X, self.lam)
         self.residual, self.xdot, self.forces, self.moments = (out[k] for k in ("residual", "xdot", "forces",
                                                                                  "moments"))
         self.theta = self.X[:N]
         self.points, self.energy, self.dissipation, self.power = (out[k] for k in ("points", "energy",
                                                                                     "dissipation", "power"))
-        self._integrals = []  # (symbol, path expression)
+        omega, rates = self.xdot[:N], self.Xdot[:N]
+        self.power_from_rates = self.power + _active_power(filament, tau, rates) - _active_power(filament, tau, omega)
+        self._integrals = []  # (symbol, path expression, possibly with Xdot)
         self._t0 = []
         self._tf = []
         self._path = []  # (g, lb, ub) arrays over the elements of g
@@ -151,8 +184,11 @@ class OptimalControlProblem:
         return expr
 
     def integral(self, expr):
-        """Symbol standing for int_0^T expr dt (same shape as ``expr``), computed by the collocation quadrature."""
-        expr = self._check_path(expr, "integral()")
+        """Symbol standing for int_0^T expr dt (same shape as ``expr``), computed by the collocation quadrature.
+
+        ``expr`` is a path expression of X, u, lam, t and may also use the state rate :attr:`Xdot`.
+        """
+        expr = self._check_path(expr, "integral()", self.path_symbols + [self.Xdot])
         sym = ca.SX.sym(f"int{len(self._integrals)}", expr.shape)
         self._integrals.append((sym, expr))
         return sym
@@ -190,6 +226,10 @@ class OptimalControlProblem:
         path = {s.name() for a in self.path_symbols for s in ca.symvar(a)}
         point = {s.name() for a in self.point_symbols for s in ca.symvar(a)}
         unknown = syms - path - point
+        rates = {s.name() for s in ca.symvar(self.Xdot)}
+        if unknown and unknown <= rates:
+            raise ValueError("the state rate Xdot may appear only inside integral() or mean() (a transcription "
+                             "gives it its own meaning there); use the model's rate xdot in other expressions")
         if unknown:
             raise ValueError(f"expression depends on symbols {sorted(unknown)} that this problem does not know")
         if syms & path and syms & point:
@@ -283,7 +323,16 @@ class OptimalControlProblem:
     # -- read-only views for transcriptions and results -------------------------------
     @property
     def integral_terms(self):
-        """((symbol, path expression), ...) of every :meth:`integral` created so far."""
+        """((symbol, path expression of X, u, lam, t), ...) of every :meth:`integral` created so far.
+
+        The state rate :attr:`Xdot` is replaced by the model's rate :attr:`xdot` (what a replay evaluates).
+        """
+        return tuple((sym, ca.substitute(e, self.Xdot, self.xdot)) for sym, e in self._integrals)
+
+    @property
+    def integral_terms_with_rates(self):
+        """((symbol, path expression of X, u, lam, t and Xdot), ...): the integrands as written, for a
+        transcription that has its own state rate (the collocation polynomial's derivative)."""
         return tuple(self._integrals)
 
     @property

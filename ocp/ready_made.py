@@ -28,7 +28,7 @@ from nlink_casadi import Drive, Filament, build_model, simulate
 from nlink_casadi.actuation import base_torque
 
 from .problem import OptimalControlProblem
-from .result import control_drive, graded_gauss, periodic_motion
+from .result import control_drive, graded_gauss, interval_states, periodic_motion
 from .transcription import Collocation
 
 __all__ = [
@@ -276,7 +276,10 @@ def flagellum_problem(filament: Filament, *, period, torque_bound, joint_torque_
     mean_chord = prob.mean(chord)
     axis = mean_chord / ca.norm_2(mean_chord)
     thrust = prob.define("thrust", -ca.dot(mean_n1, axis))
-    power = prob.define("mean_power", prob.mean(prob.power))
+    # the power with the state rate Xdot (the collocation polynomial's derivative, O(K) coefficients), not the
+    # model's rate, which changes by O(N^3) per unit change of the base angles: with the model's rate the
+    # minimum-power dual at N = 160 left feasibility (objective 1.77 against 2.488 after 15 iterations)
+    power = prob.define("mean_power", prob.mean(prob.power_from_rates))
     prob.subject_to(-A <= (prob.u[0] <= A))
     for c in range(1, len(controls)):
         prob.subject_to(-B <= (prob.u[c] <= B))
@@ -340,7 +343,8 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
     ipopt_options : dict, optional
         Passed to IPOPT (defaults: print_level 0, SPRAL, tol 1e-8, bound_push = bound_frac = 1e-4; for
         ``objective="thrust"`` the objective is scaled to about 50 at the initial guess unless
-        ``obj_scaling_factor`` is given).
+        ``obj_scaling_factor`` is given; for ``objective="power"`` SPRAL's pivot threshold ``spral_u`` is
+        :data:`POWER_SPRAL_PIVOT_TOL`).
     replay_tol, max_refinements, verify, progress, iteration
         The trust check and the progress reports of :func:`solve_problem`.
 
@@ -379,7 +383,10 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
     # N = 40, 80 and 160 (1e-6 and 1e-10 took 43 iterations at N = 40, 1e-6 to a local optimum 13 % lower).
     amplitude = GUESS_MARGIN * torque_bound if guess_amplitude is None else guess_amplitude
     guess_drive = sinusoid_drive(filament, amplitude=amplitude, period=period, waveform=guess, phases={1: 0.0})
-    ipopt_options = {"bound_push": BOUND_PUSH, "bound_frac": BOUND_PUSH, **(ipopt_options or {})}
+    defaults = {"bound_push": BOUND_PUSH, "bound_frac": BOUND_PUSH}
+    if objective == "power":
+        defaults["spral_u"] = POWER_SPRAL_PIVOT_TOL
+    ipopt_options = {**defaults, **(ipopt_options or {})}
     return solve_problem(prob, colloc, initial_guess=initial_guess, ipopt_options=ipopt_options,
                          guess_drive=guess_drive,
                          objective_scale=THRUST_OBJECTIVE_SCALE if objective == "thrust" else None,
@@ -399,6 +406,13 @@ GUESS_MARGIN = 1.0
 
 #: IPOPT's bound_push and bound_frac for the flagellum problems (see optimize_flagellum).
 BOUND_PUSH = 1e-4
+
+#: SPRAL's relative pivot threshold for the minimum-power dual (IPOPT's default 1e-8).  With the default, the
+#: inertia of the KKT matrix at N = 80-160 came out wrong after the first step, IPOPT regularised the Hessian
+#: by 1e6-1e11 and then lowered the regularisation by 1/3 per iteration with tiny steps (N = 80: 27 iterations,
+#: 20 of them such steps; N = 160: regularisation 1e18 by iteration 7, objective -144 at iteration 11); with
+#: 1e-4 it stayed below 10 after the first iterations.
+POWER_SPRAL_PIVOT_TOL = 1e-4
 
 #: |objective| after scaling for the thrust maximisation (see TranscribedProblem.solve).
 THRUST_OBJECTIVE_SCALE = 50.0
@@ -575,7 +589,11 @@ def _consistent_guess(prob, tr, drive):
     swimmer, translated to r_1(0) = 0 and rotated so that it swims along +x (for a free base only the angles are
     periodic).  Pairing the states of the smooth drive with the held control instead started the NLP up to 0.16
     apart, and more so as N grew (x8 per doubling); for the free swimmer at N = 20 (|tau_i| <= 2, maximum
-    displacement) its initial infeasibility was 508, against 0.13 with this guess.
+    displacement) its initial infeasibility was 508, against 0.13 with this guess.  For piecewise controls the
+    states at the mesh and collocation times come from a second replay, one interval at a time
+    (:func:`ocp.result.interval_states`), from that periodic state: a single run lets CVODES step past a mesh
+    point into the next interval's control, which at N = 160 (minimum power, polynomial control) left a
+    collocation defect of 0.53 at the mesh points, against 1.2e-4 interval by interval.
     """
     T = prob.period
     col = tr.colloc
@@ -594,6 +612,13 @@ def _consistent_guess(prob, tr, drive):
     fine = np.linspace(0.0, T, 8 * K + 1)
     grid = np.unique(np.concatenate([starts, coll, fine]))
     XX = periodic_motion(prob, held, grid, rtol=1e-8, atol=1e-10, tol=1e-7, max_periods=8)
+    if col.control != "fourier":
+        # the mesh and collocation states replayed interval by interval (ocp.result.interval_states) from the
+        # periodic state in the gauges above
+        XS, XC = interval_states(tr, U, XX[0], rtol=1e-8, atol=1e-10)
+        grid = np.concatenate([starts, np.asarray(coll, dtype=float)])
+        grid, first = np.unique(grid, return_index=True)  # a Radau point tau = 1 is also the next mesh point
+        XX = np.concatenate([XS, XC.reshape(-1, XS.shape[1])])[first]
 
     def state(ts):
         pos = np.searchsorted(grid, np.asarray(ts, dtype=float))

@@ -12,8 +12,8 @@ from nlink_casadi import Drive, linear_periodic_state, simulate
 
 from .lagrange import lagrange_basis, lagrange_poly
 
-__all__ = ["OCPResult", "Replay", "control_drive", "fourier_drive", "graded_gauss", "periodic_motion",
-           "periodic_state"]
+__all__ = ["OCPResult", "Replay", "control_drive", "fourier_drive", "graded_gauss", "interval_states",
+           "periodic_motion", "periodic_state", "replay_levels"]
 
 
 def control_drive(transcribed, U) -> Drive:
@@ -62,6 +62,63 @@ def control_drive(transcribed, U) -> Drive:
         return _place(prob, u)
 
     return Drive(key, np.asarray(U, dtype=float).ravel(), build)  # interval k: U[k].ravel() = column k of Pm
+
+
+def interval_states(transcribed, U, x0, *, rtol=1e-8, atol=1e-10):
+    """States of the piecewise-polynomial control ``U`` replayed with CVODES one interval at a time.
+
+    Interval k starts from the state the previous one ended in and is driven by its own control polynomial,
+    continued smoothly past its end.  A single run of :func:`control_drive` instead lets CVODES step past a
+    mesh point into the next interval's polynomial and interpolate back: the stiffest mode (relaxation time
+    c_perp h^4 / E) then carries part of the next control's equilibrium, and at N = 160 the collocation
+    defect of such a state reached 0.53 (0.0001 replayed interval by interval).
+
+    Parameters
+    ----------
+    transcribed : TranscribedProblem
+        Piecewise-constant or polynomial controls (not ``control="fourier"``).
+    U : array_like (K, n_uc, n_u)
+        Control values at the control nodes.
+    x0 : array_like (n_state,)
+        State at t = 0.
+
+    Returns
+    -------
+    X_start : ndarray (K + 1, n_state)
+        States at the mesh points t_0 = 0, ..., t_K = T.
+    X_coll : ndarray (K, d, n_state)
+        States at the collocation points.
+    """
+    prob, col = transcribed.problem, transcribed.colloc
+    if col.control == "fourier":
+        raise ValueError("interval_states needs piecewise controls; a Fourier control is smooth: use fourier_drive")
+    fil = prob.filament
+    N, K, d, n_uc, n_u, T = fil.N, col.K, col.degree, col.n_control_nodes, prob.u.numel(), prob.period
+    U = np.asarray(U, dtype=float).reshape(K, n_uc * n_u)
+    starts, coll, _ = col.node_times(T)
+    coll = np.asarray(coll, dtype=float).reshape(K, d)
+    polys = [np.poly1d([1.0])] if n_uc == 1 else [lagrange_poly(col.points, j) for j in range(n_uc)]
+    key = ("ocp-interval", type(prob).__name__, col.control, col.scheme, col.degree, prob.control_indices, N)
+
+    def build(t, p):
+        s = (t - p[0]) / p[1]
+        basis = [ca.polyval(ca.DM(list(pl.coeffs)), s) for pl in polys]
+        return _place(prob, [sum(basis[j] * p[2 + j * n_u + c] for j in range(n_uc)) for c in range(n_u)])
+
+    x = np.array(x0, dtype=float).ravel().copy()
+    X_start, X_coll = [x.copy()], []
+    for k in range(K):
+        t_a, t_b = float(starts[k]), float(starts[k + 1])
+        grid = np.unique(np.concatenate([[t_a], coll[k], [t_b]]))
+        drive = Drive(key, np.concatenate([[t_a, t_b - t_a], U[k]]), build)
+        r1 = x[N:N + 2] if fil.base == "free" else (0.0, 0.0)
+        traj = simulate(fil, x[:N], grid, r1=r1, rtol=rtol, atol=atol, drive=drive, actuated=True)
+        if not traj.success:
+            raise RuntimeError(f"the replay of interval {k} ({t_a:.6g} <= t <= {t_b:.6g}) failed: {traj.message}")
+        X_coll.append(traj.X[np.searchsorted(grid, coll[k])])
+        x = traj.X[-1].copy()
+        X_start.append(x.copy())
+    return np.array(X_start), np.array(X_coll)
 
 
 def periodic_state(problem, drive, x0, *, rtol=1e-10, atol=1e-12, tol=1e-9, max_periods=12):
@@ -196,6 +253,20 @@ def fourier_drive(problem, harmonics, coefficients) -> Drive:
         return _place(prob, u)
 
     return Drive(key, C.ravel(order="F"), build)
+
+
+def replay_levels(filament, width) -> int:
+    """Levels of :func:`graded_gauss` that resolve the boundary layer after a jump of the control.
+
+    The stiffest mode of the N-link filament relaxes in c_perp h^4 / (48 E) (h the link length); the smallest
+    graded sub-interval, width 2^-levels, is made no longer than that: ceil(log2(width / relaxation time)),
+    at least 12 (the former fixed value) and at most 60.  At N = 80, K = 20 (Sp = 4) this is 22 levels: with 12,
+    the replayed mean power of a polynomial torque (jumps of 5e-5 at the mesh points) was 4e-5 low, because the
+    work tau_1 (theta_1 jump) done in each boundary layer was missed; with 16 and more it agreed with the
+    collocation to 1e-6.
+    """
+    relax = filament.c_perp * filament.h ** 4 / (48.0 * filament.E)
+    return int(np.clip(math.ceil(math.log2(max(width / relax, 1.0))), 12, 60))
 
 
 def graded_gauss(n_gauss, levels):
@@ -340,20 +411,25 @@ class OCPResult:
     def value(self, expr) -> float:
         """Value of a scalar expression of the problem's point symbols (integral, mean, at_t0, at_tf).
 
-        Point symbols created after the solve are evaluated with the same collocation quadrature.
+        Point symbols created after the solve are evaluated with the same collocation quadrature, and the state
+        rate :attr:`~ocp.problem.OptimalControlProblem.Xdot` as the derivative of the state polynomials, as in the
+        transcription.
         """
         prob = self.problem
         K, d = self.collocation.K, self.collocation.degree
-        _, _, B = self.collocation.coefficients()
-        weights = (self.transcribed.h[:, None] * B[None, :]).ravel()
+        C, _, B = self.collocation.coefficients()
+        h = self.transcribed.h
+        weights = (h[:, None] * B[None, :]).ravel()
         Xc = self.X_coll.reshape(K * d, -1)
         Lc = self.lam_coll.reshape(K * d, -1)
+        nodes = np.concatenate([self.X_start[:-1, None, :], self.X_coll], axis=1)  # (K, d+1, n_x)
+        rates = (np.einsum("rj,krx->kjx", np.asarray(C)[:, 1:], nodes) / h[:, None, None]).reshape(K * d, -1)
         # controls at the collocation points by interval (a Radau point tau = 1 belongs to its own interval)
         Uc = np.repeat(self.U[:, 0, :], d, axis=0) if self.U.shape[1] == 1 else self.U.reshape(K * d, -1)
         syms, vals = [], []
-        for sym, e in prob.integral_terms:
-            f = ca.Function("f", prob.path_symbols, [ca.vec(e)]).map(K * d)
-            v = np.array(f(Xc.T, Uc.T, Lc.T, self.t_coll[None, :]), dtype=float) @ weights
+        for sym, e in prob.integral_terms_with_rates:
+            f = ca.Function("f", prob.path_symbols + [prob.Xdot], [ca.vec(e)]).map(K * d)
+            v = np.array(f(Xc.T, Uc.T, Lc.T, self.t_coll[None, :], rates.T), dtype=float) @ weights
             syms.append(sym)
             vals.append(v)
         for lst, X in ((prob.t0_terms, self.X_start[0]), (prob.tf_terms, self.X_start[-1])):
@@ -422,7 +498,7 @@ class OCPResult:
         return periodic_state(self.problem, self.drive(), self.X_start[0], rtol=rtol, atol=atol, tol=tol,
                               max_periods=max_periods)
 
-    def resimulate(self, *, rtol=1e-10, atol=1e-12, n_gauss=None, levels=12, periodic=True) -> Replay:
+    def resimulate(self, *, rtol=1e-10, atol=1e-12, n_gauss=None, levels=None, periodic=True) -> Replay:
         """Replay the optimal control with CVODES and compare with the collocation solution.
 
         Parameters
@@ -432,11 +508,12 @@ class OCPResult:
         n_gauss : int, optional
             Gauss-Legendre points per sub-interval for the replay quadrature and the state comparison
             (default degree + 2).
-        levels : int
+        levels : int, optional
             Each interval is split into sub-intervals graded geometrically towards its start (widths
             h 2^-levels, ..., h/4, h/2): after a jump of the control the stiff filament has a boundary layer
-            of duration ~ c_perp h_link^4 / E in which the contact forces spike, and a uniform quadrature
-            would miss it.  ``levels=0``: one Gauss rule per interval.
+            of duration ~ c_perp h_link^4 / (48 E) in which the contact forces and the link rates spike, and a
+            uniform quadrature would miss it.  Default :func:`replay_levels`: the smallest sub-interval no
+            longer than that relaxation time.  ``levels=0``: one Gauss rule per interval.
         periodic : bool, default True
             Replay from the periodic state of the control (:meth:`periodic_state`), so that the replayed
             objective is that of the periodic motion the control really produces.  ``False``: from the NLP's
@@ -447,6 +524,8 @@ class OCPResult:
         K = col.K
         hk = self.transcribed.h
         n_g = col.degree + 2 if n_gauss is None else int(n_gauss)
+        if levels is None:
+            levels = replay_levels(fil, float(np.max(hk)))
         xg, wg = graded_gauss(n_g, levels)
         t_inner = (self.t_start[:-1, None] + hk[:, None] * xg[None, :]).ravel()
         w_inner = (hk[:, None] * wg[None, :]).ravel()

@@ -284,7 +284,7 @@ class TranscribedProblem:
         self.lam_scale = np.broadcast_to(np.asarray(scales.get("lam", 1.0), dtype=float), (n_l,)).copy()
         if not np.all(np.isfinite(self.lam_scale)) or np.any(self.lam_scale <= 0):
             raise ValueError("scaling['lam'] must be finite and > 0")
-        integrals = problem.integral_terms
+        integrals = problem.integral_terms_with_rates
         n_q = sum(e.numel() for _, e in integrals)
         # NLP variables as matrices, one column per interval (start states: K+1 columns)
         XS = ca.MX.sym("X_start", n_x, K + 1)
@@ -307,7 +307,8 @@ class TranscribedProblem:
         # one interval as an SX Function (implicit dynamics, integrand increments), mapped over K
         X, u, lam, tsym = problem.X, problem.u, problem.lam, problem.t
         dyn = ca.Function("dyn", [X, u, lam], [problem.residual, problem.xdot])
-        fint = ca.Function("integrands", [X, u, lam, tsym],
+        # integrands of X, u, lam, t and the state rate, which is the derivative of the state polynomial here
+        fint = ca.Function("integrands", [X, u, lam, tsym, problem.Xdot],
                            [ca.vertcat(*[ca.vec(e) for _, e in integrals]) if integrals else ca.SX(0, 1)])
         x0 = ca.SX.sym("x0", n_x)
         xc = ca.SX.sym("xc", n_x, d)
@@ -326,7 +327,7 @@ class TranscribedProblem:
             defects.append(hs * xdot - xp)
             residuals.append(res)
             if n_q:
-                increment = increment + B[j] * hs * fint(xc[:, j], uj, lc[:, j], ts + taus[j] * hs)
+                increment = increment + B[j] * hs * fint(xc[:, j], uj, lc[:, j], ts + taus[j] * hs, xp / hs)
         xend = sum(D[r] * nodes[r] for r in range(d + 1))
         f_int = ca.Function("collocation_interval", [x0, ca.vec(xc), ca.vec(lc), ca.vec(uk), hs, ts],
                             [ca.vertcat(*defects), ca.vertcat(*residuals), xend, increment])

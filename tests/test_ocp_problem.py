@@ -84,7 +84,10 @@ def test_result_samples_any_grid_and_expression():
     traj = nc.simulate(FIL, res.X_start[0], np.concatenate([[0.0], t]), drive=drive, actuated=True)
     assert np.max(np.abs(traj.inputs()["tau"][1:, 0] - res.tau(t)[:, 0])) < 1e-12
     # value() of a point expression at the solution
-    assert res.value(prob.mean(prob.power)) == pytest.approx(res.quantities["mean_power"], rel=1e-12)
+    assert res.value(prob.mean(prob.power_from_rates)) == pytest.approx(res.quantities["mean_power"], rel=1e-12)
+    # with the model's rate instead of the polynomial's: equal where the collocation equations hold, i.e. to
+    # IPOPT's tolerance on them (measured 4.6e-7 here), far below this K = 6 mesh's discretisation error
+    assert res.value(prob.mean(prob.power)) == pytest.approx(res.quantities["mean_power"], rel=1e-5)
 
 
 def test_mesh_study_stops_when_objective_settles():
@@ -163,3 +166,53 @@ def test_unreachable_thrust_returns_status_and_last_iterate():
     assert res.status in res.message
     assert res.X_start.shape == (5, FIL.n_state) and np.all(np.isfinite(res.X_start))
     assert res.quantities["thrust"] < 10.0
+
+
+def test_state_rate_integrand_agrees_with_the_models_rate_at_a_solution():
+    # the minimum-power problem integrates the power with the state rate Xdot (the collocation polynomial's
+    # derivative); at a converged, feasible point it must equal the power with the model's rate xdot, which
+    # solves the mechanics from (X, tau, lam): two formulations of the same integral
+    amp = 0.5
+    ref = ocp.sinusoid_performance(FIL, period=T, amplitude=amp)
+    res = ocp.optimize_flagellum(FIL, period=T, torque_bound=1.0, K=8, control="polynomial", objective="power",
+                                 min_thrust=ref["thrust"], guess_amplitude=amp, verify=False)
+    assert res.success
+    prob = res.problem
+    assert res.value(prob.mean(prob.power_from_rates)) == pytest.approx(res.quantities["mean_power"], rel=1e-12)
+    assert res.value(prob.mean(prob.power)) == pytest.approx(res.quantities["mean_power"], rel=1e-8)
+    # the feasible sinusoid bounds the minimum
+    assert res.quantities["mean_power"] <= ref["mean_power"] * (1 + 1e-3)
+
+
+def test_state_rate_only_inside_integrals():
+    prob = ocp.flagellum_problem(FIL, period=T, torque_bound=1.0)
+    prob.integral(prob.Xdot[0] ** 2)  # allowed
+    with pytest.raises(ValueError, match="Xdot may appear only inside integral"):
+        prob.subject_to(prob.Xdot[0] <= 1.0)
+
+
+def test_interval_replay_has_no_defect_spike_at_mesh_points():
+    # a single CVODES run of a piecewise-polynomial control steps past each mesh point into the next
+    # interval's polynomial; at N = 40 its states left a collocation defect at the mesh points (Radau point
+    # tau = 1) 27 times the interior ones.  Replayed interval by interval, the mesh points are like the others,
+    # and the interior states agree with the single run's.
+    fil = nc.Filament(40, base="pinned")
+    period = 2 * math.pi / fil.omega_for_sperm_number(4.0)
+    prob = ocp.flagellum_problem(fil, period=period, torque_bound=1.0)
+    K, d = 10, 3
+    col = ocp.Collocation(K=K, degree=d, scheme="radau", control="polynomial")
+    tr = col.transcribe(prob)
+    starts, coll, ctrl = col.node_times(period)
+    U = (0.7 * np.cos(2 * math.pi * ctrl / period)).reshape(K, d, 1)
+    grid = np.unique(np.concatenate([starts, coll]))
+    X = ocp.periodic_motion(prob, ocp.control_drive(tr, U), grid)
+    XS, XC = ocp.interval_states(tr, U, X[0])
+    assert XS.shape == (K + 1, fil.n_state) and XC.shape == (K, d, fil.n_state)
+    np.testing.assert_allclose(XC[:, 0], X[np.searchsorted(grid, coll.reshape(K, d)[:, 0])], atol=1e-7)
+    lam = prob.contact_forces(XC.reshape(K * d, -1), U.reshape(K * d, -1)).reshape(K, d, -1)
+    g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(tr.pack(XS, XC, lam, U))).ravel()
+    defect = np.abs(g[:fil.n_state * d * K]).reshape(K, d, fil.n_state).max(axis=(0, 2))
+    assert defect[-1] <= 1.5 * defect[:-1].max()
+    with pytest.raises(ValueError, match="piecewise controls"):
+        ocp.interval_states(ocp.Collocation(K=4, control="fourier", harmonics=1).transcribe(prob),
+                            np.zeros((1, 3)), X[0])

@@ -275,8 +275,9 @@ def test_readme_python_example_runs_as_a_script(tmp_path):
 
 
 # enough points that the sweep cannot finish before the signal arrives, also when the journal's background writer
-# lags on a loaded machine (24 points of 40 ms once all finished first)
-POINTS = 120
+# lags on a loaded machine (24 points of 40 ms once all finished first; 120 points in 3.05 s once, with two other
+# solvers running on the 2 cores)
+POINTS = 300
 
 
 @pytest.mark.skipif(tuple(int(x) for x in ca.__version__.split(".")[:2]) < (3, 8),
