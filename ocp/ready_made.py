@@ -116,8 +116,10 @@ def sinusoid_performance(filament: Filament, *, period, amplitude, n_transient=N
     """Thrust and mean power of the pinned flagellum driven by tau_1 = A cos(2 pi t / T), after a transient.
 
     Period means use the trapezoid rule on ``n_samples`` uniform points of one period, spectrally accurate
-    for a smooth periodic motion.  ``waveform="square"`` drives tau_1 = A sign(cos(2 pi t / T)) instead; the
-    means then use Gauss rules on each half period between switches, graded geometrically towards the switch
+    for a smooth periodic motion; the mean power is integrated by parts, mean(theta_1 dtau_1/dt), which needs
+    the base angle alone (the power with the model's rate was 1.3e-5 high at N = 160).
+    ``waveform="square"`` drives tau_1 = A sign(cos(2 pi t / T)) instead; the means then use Gauss rules on
+    each half period between switches, graded geometrically towards the switch
     (:func:`ocp.result.graded_gauss`), which resolves the boundary layer of the contact forces after a jump.
     The run starts straight and lasts ``n_transient`` periods before the measured one (default
     :func:`transient_periods`: the slowest elastic mode decays by 1e-5).
@@ -151,13 +153,20 @@ def sinusoid_performance(filament: Filament, *, period, amplitude, n_transient=N
     n1 = traj.base_force()[sel]
     pts = traj.points()[sel]
     chord = pts[:, -1, :] - pts[:, 0, :]
-    P = traj.power()[sel]
     axis = w @ chord
     axis /= np.linalg.norm(axis)
     thrust = -float((w @ n1) @ axis)
-    mean_power = float(w @ P)
-    i0, i1 = np.argmin(np.abs(t_win)), np.argmin(np.abs(t_win - period))  # the window may run past T
     X = traj.X[sel]
+    if waveform == "cos":
+        # by parts on the periodic motion: mean(-w_1 tau_1) = mean(theta_1 dtau_1/dt), from the base angle alone.
+        # The power with the model's rate amplifies CVODES's error in the angles by ~ 12 E / (c_perp h^4): at
+        # N = 160 its trapezoid mean read 2.488186 at these tolerances (rtol 1e-9, atol 1e-11) and 2.4881546 at
+        # rtol 1e-11, atol 1e-13, against 2.4881542 by parts at both
+        omega = 2 * math.pi / period
+        mean_power = float(w @ (-amplitude * omega * np.sin(omega * t_win) * X[:, 0]))
+    else:  # the jumps of the square wave: the graded Gauss rule on the power itself
+        mean_power = float(w @ traj.power()[sel])
+    i0, i1 = np.argmin(np.abs(t_win)), np.argmin(np.abs(t_win - period))  # the window may run past T
     return {"amplitude": float(amplitude), "thrust": thrust, "mean_power": mean_power,
             "thrust_per_power": thrust / mean_power, "mean_axis_angle": float(math.atan2(axis[1], axis[0])),
             "periodicity_gap": float(np.max(np.abs(X[i1] - X[i0])))}
@@ -276,10 +285,13 @@ def flagellum_problem(filament: Filament, *, period, torque_bound, joint_torque_
     mean_chord = prob.mean(chord)
     axis = mean_chord / ca.norm_2(mean_chord)
     thrust = prob.define("thrust", -ca.dot(mean_n1, axis))
-    # the power with the state rate Xdot (the collocation polynomial's derivative, O(K) coefficients), not the
-    # model's rate, which changes by O(N^3) per unit change of the base angles: with the model's rate the
-    # minimum-power dual at N = 160 left feasibility (objective 1.77 against 2.488 after 15 iterations)
-    power = prob.define("mean_power", prob.mean(prob.power_from_rates))
+    # where the power is minimised or bounded it is integrated with the state rate Xdot (the collocation
+    # polynomial's derivative, O(K) coefficients), not the model's rate, which changes by O(N^3) per unit change
+    # of the base angles: with the model's rate the minimum-power dual at N = 160 left feasibility (objective
+    # 1.77 against 2.488 after 15 iterations).  Where it is only reported, the model's rate: with the rate form
+    # the (unused) power rows changed IPOPT's path on the 5-harmonic thrust at N = 40 (266 iterations, not 11)
+    rate_form = objective == "power" or Pmax is not None
+    power = prob.define("mean_power", prob.mean(prob.power_from_rates if rate_form else prob.power))
     prob.subject_to(-A <= (prob.u[0] <= A))
     for c in range(1, len(controls)):
         prob.subject_to(-B <= (prob.u[c] <= B))

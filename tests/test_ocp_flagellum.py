@@ -145,3 +145,22 @@ def test_joint_moments_add_thrust():
     assert joints.U.shape[-1] == N
     assert np.max(np.abs(joints.U[..., 1:])) <= 0.5 * A * (1 + 1e-7)
     assert joints.quantities["thrust"] >= base.quantities["thrust"] * (1 - 1e-6)
+
+
+def test_sinusoid_power_by_parts_equals_the_power_with_the_models_rate():
+    # sinusoid_performance integrates the mean power by parts, mean(theta_1 dtau_1/dt), from the base angle
+    # alone; the mean of the power with the model's rate (-w_1 tau_1, nlink_casadi's Trajectory.power) is the same
+    # number on the periodic motion.  Independent here: an own CVODES run at tight tolerances, the trapezoid rule
+    # on the model's power.  N = 10: its rate is still well conditioned (the two differed by 1.3e-5 at N = 160
+    # at the reference's tolerances, where the by-parts value was the one that did not move with them).
+    fil = nc.Filament(10, base="pinned")
+    period = 2 * math.pi / fil.omega_for_sperm_number(SP)
+    amp = 0.5
+    ref = ocp.sinusoid_performance(fil, period=period, amplitude=amp)
+    n_t = ocp.transient_periods(fil, period)
+    grid = np.concatenate([np.linspace(0.0, n_t * period, 4 * n_t + 1)[:-1], n_t * period
+                           + np.linspace(0.0, period, 129)])
+    traj = nc.simulate(fil, np.zeros(10), grid, rtol=1e-11, atol=1e-13, actuated=True,
+                       drive=ocp.sinusoid_drive(fil, amplitude=amp, period=period))
+    power = traj.power()[4 * n_t:][:-1].mean()
+    assert ref["mean_power"] == pytest.approx(power, rel=1e-8)
