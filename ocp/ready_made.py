@@ -601,7 +601,7 @@ def _consistent_guess(prob, tr, drive):
     swimmer, translated to r_1(0) = 0 and rotated so that it swims along +x (for a free base only the angles are
     periodic).  Pairing the states of the smooth drive with the held control instead started the NLP up to 0.16
     apart, and more so as N grew (x8 per doubling); for the free swimmer at N = 20 (|tau_i| <= 2, maximum
-    displacement) its initial infeasibility was 508, against 0.13 with this guess.  For piecewise controls the
+    displacement) its initial infeasibility was 508, against 0.13 with this guess.  For polynomial controls the
     states at the mesh and collocation times come from a second replay, one interval at a time
     (:func:`ocp.result.interval_states`), from that periodic state: a single run lets CVODES step past a mesh
     point into the next interval's control, which at N = 160 (minimum power, polynomial control) left a
@@ -624,9 +624,13 @@ def _consistent_guess(prob, tr, drive):
     fine = np.linspace(0.0, T, 8 * K + 1)
     grid = np.unique(np.concatenate([starts, coll, fine]))
     XX = periodic_motion(prob, held, grid, rtol=1e-8, atol=1e-10, tol=1e-7, max_periods=8)
-    if col.control != "fourier":
+    if col.control == "polynomial":
         # the mesh and collocation states replayed interval by interval (ocp.result.interval_states) from the
-        # periodic state in the gauges above
+        # periodic state in the gauges above.  Not for held controls: their jumps are real, the guess's
+        # defects came out the same (N = 40, K = 10: 0.17 either way; N = 160 initial infeasibility 6.80 either
+        # way), and at N = 160 this slightly different start sent the maximum thrust into the wrong-inertia
+        # regime of POWER_SPRAL_PIVOT_TOL (regularisation 1e4 from iteration 2, not converged in 300 s; from the
+        # single run, 7 iterations)
         XS, XC = interval_states(tr, U, XX[0], rtol=1e-8, atol=1e-10)
         grid = np.concatenate([starts, np.asarray(coll, dtype=float)])
         grid, first = np.unique(grid, return_index=True)  # a Radau point tau = 1 is also the next mesh point
