@@ -71,7 +71,7 @@ def interval_states(transcribed, U, x0, *, rtol=1e-8, atol=1e-10):
     continued smoothly past its end.  A single run of :func:`control_drive` instead lets CVODES step past a
     mesh point into the next interval's polynomial and interpolate back: the stiffest mode (relaxation time
     c_perp h^4 / E) then carries part of the next control's equilibrium, and at N = 160 the collocation
-    defect of such a state reached 0.53 (0.0001 replayed interval by interval).
+    defect of such a state reached 0.53 (1.2e-4 replayed interval by interval).
 
     Parameters
     ----------
