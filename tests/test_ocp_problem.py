@@ -84,10 +84,10 @@ def test_result_samples_any_grid_and_expression():
     traj = nc.simulate(FIL, res.X_start[0], np.concatenate([[0.0], t]), drive=drive, actuated=True)
     assert np.max(np.abs(traj.inputs()["tau"][1:, 0] - res.tau(t)[:, 0])) < 1e-12
     # value() of a point expression at the solution
-    assert res.value(prob.mean(prob.power_from_rates)) == pytest.approx(res.quantities["mean_power"], rel=1e-12)
-    # with the model's rate instead of the polynomial's: equal where the collocation equations hold, i.e. to
-    # IPOPT's tolerance on them (measured 4.6e-7 here), far below this K = 6 mesh's discretisation error
-    assert res.value(prob.mean(prob.power)) == pytest.approx(res.quantities["mean_power"], rel=1e-5)
+    assert res.value(prob.mean(prob.power)) == pytest.approx(res.quantities["mean_power"], rel=1e-12)
+    # with the collocation polynomial's rate instead of the model's: equal where the collocation equations hold,
+    # i.e. to IPOPT's tolerance on them (measured 4.6e-7 here), far below this K = 6 mesh's discretisation error
+    assert res.value(prob.mean(prob.power_from_rates)) == pytest.approx(res.quantities["mean_power"], rel=1e-5)
 
 
 def test_mesh_study_stops_when_objective_settles():

@@ -276,7 +276,8 @@ def test_readme_python_example_runs_as_a_script(tmp_path):
 
 # enough points that the sweep cannot finish before the signal arrives, also when the journal's background writer
 # lags on a loaded machine (24 points of 40 ms once all finished first; 120 points in 3.05 s once, with two other
-# solvers running on the 2 cores)
+# solvers running on the 2 cores; with 300 points the writer thread once showed nothing before the end, 10 s, on
+# a machine running two other solvers: the test then skips)
 POINTS = 300
 
 
@@ -303,6 +304,9 @@ def test_cli_ctrl_c_keeps_points_and_resume_finishes(tmp_path, workers):
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (journal.exists() and journal.read_text().count("\n") >= 2):
         time.sleep(0.02)
+    if proc.poll() is not None:  # nothing to interrupt: a skip, not a pass
+        pytest.skip(f"the sweep finished before its journal showed two points (loaded machine: the journal's "
+                    f"writer thread lagged); exit status {proc.returncode}")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
