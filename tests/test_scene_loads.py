@@ -145,9 +145,13 @@ def test_a_scene_runs_like_the_python_factories():
     np.testing.assert_array_equal(scene.simulate().X, direct.X)
 
 
-def test_sweeps_over_load_values_rebuild_nothing():
+def test_sweeps_over_load_values_rebuild_nothing(monkeypatch):
     """A load's amplitude, frequency, magnitude and the magnetisation are drive parameters: new values reuse every
     built integrator (and the output grid in periods keeps its unit-time integrator)."""
+    # the automatic JIT switches to the compiled right-hand side once the recorded run time of a model reaches the
+    # compile estimate: on a loaded machine that happened inside this loop (a build of 0.41 s), which is not what
+    # this test is about
+    monkeypatch.setenv("NLINK_CASADI_JIT", "0")
     scene = Scene.from_toml_text(text(("magnetic_field", 'magnetisation = 1.0\n' + HARMONIC_FIELD), head=HEAD,
                                       time="periods = 1\nn_out = 9"))
     first = scene.simulate()
