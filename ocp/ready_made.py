@@ -622,7 +622,15 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
         |theta_i - theta_{i-1}| <= angle_bound [rad] (joint angles).
     objective : {"displacement", "power"}
         Maximise the displacement per period (needs a torque or angle bound), or minimise the mean power
-        subject to displacement >= ``min_displacement``.
+        subject to displacement >= ``min_displacement``.  The minimised quantity is the mean viscous dissipation
+        (eq. ``energie``), which equals the mean power of the moments on a periodic motion and is a positive
+        quadratic form in the velocities (the power's mean is a small difference of large elastic terms).
+
+    Returns
+    -------
+    OptimalControlProblem
+        Quantities ``displacement``, ``lateral_displacement`` [length per period], ``mean_power`` and
+        ``mean_dissipation`` [energy / time].
     """
     _require(filament, "free")
     N = filament.N
@@ -652,41 +660,84 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     prob.subject_to(r0 == 0)
     disp = prob.define("displacement", rT[0] - r0[0])
     prob.define("lateral_displacement", rT[1] - r0[1])
-    power = prob.define("mean_power", prob.mean(prob.power))
+    prob.define("mean_power", prob.mean(prob.power))
+    dissipation = prob.define("mean_dissipation", prob.mean(prob.dissipation))
     if objective == "displacement":
         prob.maximize(disp)
     else:
         prob.subject_to(disp >= float(min_displacement))
-        prob.minimize(power)
+        # the mean dissipation, not the mean power of the moments: the two are equal on a periodic motion (dE/dt
+        # + dissipation = power), but the power carries the elastic part E/h sum alpha_i alphadot_i, whose mean
+        # vanishes only by cancellation (at N = 40 it oscillates with amplitude 0.3 about a mean of 1e-5); the
+        # dissipation is a positive quadratic form in the velocities
+        prob.minimize(dissipation)
     return prob
 
 
-def swimmer_sinusoid_drive(filament, *, amplitude, period, phase_lag=math.pi / 2) -> Drive:
-    """Joint moments tau_i = A cos(omega t - (i-2) phase_lag), i = 2..N (a travelling wave of bending)."""
+def swimmer_phase_lag(filament, *, phase_lag=None, wavelength=None) -> float:
+    """Phase lag [rad] between neighbouring joints of the travelling-wave stroke.
+
+    ``phase_lag`` as given, or 2 pi h / ``wavelength`` (h = L/N); default (both None): one wavelength along the
+    body but at least four links per wavelength, wavelength = max(L, 4 h) (lag pi/2 for N <= 4, the classic
+    Purcell phase of the three-link swimmer; 2 pi / N for N >= 4).  A fixed lag of pi/2 is a wave four links
+    long at every N: L/5 at N = 20, L/10 at N = 40, so a different stroke at each N.
+    """
+    if phase_lag is not None and wavelength is not None:
+        raise ValueError("give phase_lag or wavelength, not both")
+    if phase_lag is not None:
+        if isinstance(phase_lag, bool) or not isinstance(phase_lag, numbers.Real) or not math.isfinite(phase_lag):
+            raise ValueError(f"phase_lag must be a finite number [rad], got {phase_lag!r}")
+        return float(phase_lag)
+    h = filament.L / filament.N
+    lam = max(filament.L, 4 * h) if wavelength is None else _bound("wavelength", wavelength)
+    return 2 * math.pi * h / lam
+
+
+def swimmer_sinusoid_drive(filament, *, amplitude, period, phase_lag=None, wavelength=None) -> Drive:
+    """Joint moments tau_i = A cos(omega t - (i-2) lag), i = 2..N: a travelling wave of bending.
+
+    ``lag`` from ``phase_lag`` [rad] or ``wavelength`` [length] (:func:`swimmer_phase_lag`; default one wavelength
+    along the body, at least four links).
+    """
+    lag = swimmer_phase_lag(filament, phase_lag=phase_lag, wavelength=wavelength)
     return sinusoid_drive(filament, amplitude=amplitude, period=period,
-                          phases={i: (i - 2) * phase_lag for i in range(2, filament.N + 1)})
+                          phases={i: (i - 2) * lag for i in range(2, filament.N + 1)})
 
 
-def swimmer_sinusoid_performance(filament, *, period, amplitude, phase_lag=math.pi / 2, n_transient=None,
+def swimmer_sinusoid_performance(filament, *, period, amplitude, phase_lag=None, wavelength=None, n_transient=None,
                                  n_samples=64) -> dict:
-    """Displacement per period (along the swimming direction) and mean power of a sinusoidal stroke."""
+    """Displacement per period (along the swimming direction), mean power and mean dissipation of a sinusoidal
+    stroke (:func:`swimmer_sinusoid_drive`), by CVODES from the straight shape to the periodic state.
+
+    Returns
+    -------
+    dict
+        ``displacement`` [length per period], ``mean_power`` and ``mean_dissipation`` [energy / time; equal on the
+        periodic motion up to the sampling of the power, whose elastic part oscillates with an amplitude far above
+        its mean at large N: compare with ``mean_dissipation``], ``joint_angles`` (n_samples + 1, N - 1) [rad],
+        ``rotation_per_period`` [rad], ``phase_lag`` [rad].
+    """
     _require(filament, "free")
-    drive = swimmer_sinusoid_drive(filament, amplitude=amplitude, period=period, phase_lag=phase_lag)
+    lag = swimmer_phase_lag(filament, phase_lag=phase_lag, wavelength=wavelength)
+    drive = swimmer_sinusoid_drive(filament, amplitude=amplitude, period=period, phase_lag=lag)
     ts = np.linspace(0.0, period, n_samples + 1)
     traj, sel, _ = _periodic_run(filament, drive, period, n_transient, ts)
     N = filament.N
     X = traj.X[sel]
     d = X[-1, N:N + 2] - X[0, N:N + 2]
     P = traj.power()[sel][:-1]
+    Q = traj.dissipation()[sel][:-1]
     alpha = np.diff(X[:, :N], axis=1)
     return {"displacement": float(np.linalg.norm(d)), "mean_power": float(P.mean()),
-            "joint_angles": alpha, "rotation_per_period": float(X[-1, 0] - X[0, 0])}
+            "mean_dissipation": float(Q.mean()), "joint_angles": alpha,
+            "rotation_per_period": float(X[-1, 0] - X[0, 0]), "phase_lag": lag}
 
 
 def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bound=None, K=20, degree=3,
                      scheme="legendre", control="constant", objective="displacement", min_displacement=None,
-                     guess_amplitude=None, initial_guess=None, ipopt_options=None, replay_tol=REPLAY_TOL,
-                     max_refinements=3, verify=True, progress=None, iteration=None):
+                     guess_amplitude=None, phase_lag=None, wavelength=None, initial_guess=None, ipopt_options=None,
+                     objective_scale=None, replay_tol=REPLAY_TOL, max_refinements=3, verify=True, progress=None,
+                     iteration=None):
     """Optimal stroke of a free N-link swimmer (see :func:`swimmer_problem`).
 
     The initial guess is the periodic response to tau_i = A cos(omega t - (i-2) pi/2), rotated so that it
@@ -702,9 +753,10 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     colloc = Collocation(K=K, degree=degree, scheme=scheme, control=control)
     if guess_amplitude is None:
         guess_amplitude = torque_bound if torque_bound is not None else 10 * filament.E / filament.L
-    drive = swimmer_sinusoid_drive(filament, amplitude=guess_amplitude, period=period)
+    drive = swimmer_sinusoid_drive(filament, amplitude=guess_amplitude, period=period, phase_lag=phase_lag,
+                                   wavelength=wavelength)
     # the monotone barrier: with the adaptive one the minimum-power stroke stopped at an "acceptable level"
     opts = {"mu_strategy": "monotone", **(ipopt_options or {})}
     return solve_problem(prob, colloc, initial_guess=initial_guess, ipopt_options=opts, guess_drive=drive,
-                         replay_tol=replay_tol, max_refinements=max_refinements, verify=verify, progress=progress,
+                         objective_scale=objective_scale, replay_tol=replay_tol, max_refinements=max_refinements, verify=verify, progress=progress,
                          iteration=iteration)
