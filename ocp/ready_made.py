@@ -33,7 +33,8 @@ from .transcription import Collocation
 
 __all__ = [
     "best_sinusoid", "flagellum_problem", "optimize_flagellum", "optimize_swimmer", "sinusoid_drive",
-    "sinusoid_performance", "swimmer_problem", "swimmer_sinusoid_performance", "transient_periods",
+    "sinusoid_performance", "swimmer_linear_drive", "swimmer_phase_lag", "swimmer_problem",
+    "swimmer_sinusoid_drive", "swimmer_sinusoid_performance", "swimmer_small_amplitude", "transient_periods",
 ]
 
 
@@ -605,7 +606,7 @@ def _consistent_guess(prob, tr, drive):
 
 # -- free swimmer ----------------------------------------------------------------------------------
 def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_bound=None, objective="displacement",
-                    min_displacement=None) -> OptimalControlProblem:
+                    min_displacement=None, phase_condition=True) -> OptimalControlProblem:
     """Periodic stroke of a free N-link swimmer driven by the joint moments tau_2..tau_N.
 
     Periodicity: theta(T) = theta(0) (the shape and the orientation return; the swimmer translates by
@@ -621,10 +622,19 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     angle_bound : float, optional
         |theta_i - theta_{i-1}| <= angle_bound [rad] (joint angles).
     objective : {"displacement", "power"}
-        Maximise the displacement per period (needs a torque or angle bound), or minimise the mean power
-        subject to displacement >= ``min_displacement``.  The minimised quantity is the mean viscous dissipation
-        (eq. ``energie``), which equals the mean power of the moments on a periodic motion and is a positive
-        quadratic form in the velocities (the power's mean is a small difference of large elastic terms).
+        Maximise the displacement per period (needs a torque or angle bound), or minimise the mean power for
+        the displacement per period ``min_displacement`` (> 0).  The displacement is imposed as the equality
+        displacement / min_displacement = 1: the minimum power grows with the displacement (like it, at small
+        amplitude), so the inequality displacement >= min_displacement is active at the optimum, and as an
+        inequality its barrier term (IPOPT's mu = 0.1 times a log) outweighed the power (~1e-4 at N = 40) and
+        sent the iterates away from a guess at the optimum.  The minimised quantity is the mean viscous
+        dissipation (eq. ``energie``), which equals the mean power of the moments on a periodic motion and is a
+        positive quadratic form in the velocities, whereas the power's mean is a small difference of large
+        elastic terms (E/h sum alpha_i alphadot_i oscillates with amplitude 0.3 about a mean of 1e-5 at N = 40).
+    phase_condition : bool, default True
+        Fix the time-shift symmetry of the periodic problem (every time-shifted stroke is equally good, a
+        singular direction of the KKT matrix): the middle joint angle theta_m - theta_{m-1}, m = N // 2 + 1
+        (1-based), has no sin(omega t) Fourier component.
 
     Returns
     -------
@@ -643,9 +653,9 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     if objective == "displacement" and A is None and amax is None:
         raise ValueError("objective='displacement' needs torque_bound or angle_bound (else it is unbounded)")
     if objective == "power":
-        if min_displacement is None or not isinstance(min_displacement, numbers.Real) \
-                or not math.isfinite(min_displacement):
-            raise ValueError(f"objective='power' needs a finite min_displacement, got {min_displacement!r}")
+        if min_displacement is None:
+            raise ValueError("objective='power' needs a finite min_displacement > 0, got None")
+        min_displacement = _bound("min_displacement", min_displacement)
     prob = OptimalControlProblem(filament, period=period, controls=tuple(range(2, N + 1)))
     theta = prob.X[:N]
     r1 = prob.X[N:N + 2]
@@ -655,6 +665,10 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     if amax is not None:
         prob.subject_to(-amax <= (theta[1:] - theta[:-1] <= amax))
     prob.subject_to(prob.at_tf(theta) == prob.at_t0(theta))
+    prob.phase_condition = bool(phase_condition)
+    if phase_condition:  # time-shift gauge: the middle joint angle has no sin(omega t) Fourier component
+        m = N // 2
+        prob.subject_to(prob.integral((theta[m] - theta[m - 1]) * ca.sin(2 * math.pi / prob.period * prob.t)) == 0)
     r0 = prob.at_t0(r1)
     rT = prob.at_tf(r1)
     prob.subject_to(r0 == 0)
@@ -665,12 +679,8 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     if objective == "displacement":
         prob.maximize(disp)
     else:
-        prob.subject_to(disp >= float(min_displacement))
-        # the mean dissipation, not the mean power of the moments: the two are equal on a periodic motion (dE/dt
-        # + dissipation = power), but the power carries the elastic part E/h sum alpha_i alphadot_i, whose mean
-        # vanishes only by cancellation (at N = 40 it oscillates with amplitude 0.3 about a mean of 1e-5); the
-        # dissipation is a positive quadratic form in the velocities
-        prob.minimize(dissipation)
+        prob.subject_to(disp / min_displacement == 1)  # (active inequality; see objective above)
+        prob.minimize(dissipation)  # = the mean power on a periodic motion (dE/dt + dissipation = power)
     return prob
 
 
@@ -733,30 +743,162 @@ def swimmer_sinusoid_performance(filament, *, period, amplitude, phase_lag=None,
             "rotation_per_period": float(X[-1, 0] - X[0, 0]), "phase_lag": lag}
 
 
+def swimmer_small_amplitude(filament: Filament, *, period, step=1e-5) -> dict:
+    """Small-amplitude theory of the free N-link swimmer from the model's own rate equations, and its optimum.
+
+    Written independently of the collocation: only :func:`nlink_casadi.build_model`'s right-hand side is used.
+    With the joint angles alpha = S theta (n = N - 1 of them; S the difference matrix) and the body frame of the
+    first link, the model is linear in the joint moments tau_2..tau_N: theta' = M(alpha) tau + b(alpha),
+    r_1' = ...  Prescribing alpha' gives tau = (S M)^{-1} (alpha' - S b), hence the rigid motion
+    (theta_1', r_1') = A(alpha) alpha' (a static shape does not move: the drift is checked to be ~0).  To second
+    order, for alpha(t) = c cos(omega t) + s sin(omega t):
+
+    * mean dissipation  P = (omega^2 / 2) (c^T G c + s^T G s),  G = -(S M)^{-1} at the straight shape
+      (tau = -G alpha' there, power = alpha'^T G alpha'; eq. ``energie``);
+    * displacement per period  D = int_0^T alpha^T B_x alpha' dt = (omega T / 2) c^T (B_x - B_x^T) s,
+      B_c[j, k] = d A_{r_c, k} / d alpha_j + (A_theta1)_j (J A_r)_{c, k}  (J the rotation by pi/2: the
+      first-order rotation of the body frame), derivatives by central differences of step ``step`` [rad].
+
+    The minimum power for a displacement D is then P = D omega^2 / sigma_1, sigma_1 the largest singular value of
+    L^{-1} W L^{-T} (G = L L^T, W = (omega T / 2)(B_x - B_x^T)), attained by the stroke of its singular vectors
+    (c = L^{-T} u_1, s = L^{-T} v_1).  Singular values come in pairs (the time shift); the next pair's ratio is
+    the spectral gap of the optimum: 0.915 at N = 10, 0.978 at N = 20, 0.995 at N = 40 (grid-scale strokes of
+    nearly equal efficiency; P/D falls like 1/N, so the minimum-power problem has no continuum limit).
+
+    Parameters
+    ----------
+    filament : Filament
+        ``base="free"``, N >= 3.
+    period : float
+        T [time].
+    step : float
+        Finite-difference step [rad].
+
+    Returns
+    -------
+    dict
+        ``power_per_displacement`` P/D of the optimum [energy / (time length)]; ``cos``, ``sin`` (n,) [rad]: the
+        optimal joint-angle amplitudes for D = 1 (scale both by sqrt(D)); ``G`` (n, n), ``B`` (2, n, n),
+        ``relaxation`` (n, n): d(S b)/d alpha at the straight shape (alpha' = -(G^{-1}) tau + relaxation alpha
+        to first order); ``singular_values`` (n,) of L^{-1} W L^{-T}; ``drift`` max |rigid velocity| of a static
+        shape (alpha = 0.01 at every joint; ~0).
+    """
+    _require(filament, "free")
+    T = _bound("period", period)
+    step = _bound("step", step)
+    N = filament.N
+    if N < 3:
+        raise ValueError(f"a free swimmer needs N >= 3 links, got N = {N}")
+    n = N - 1
+    model = build_model(filament, actuated=True)
+    S = np.diff(np.eye(N), axis=0)
+    eye = np.eye(N)
+
+    def rates(alpha):
+        X = np.concatenate([[0.0], np.cumsum(alpha), [0.0, 0.0]])
+        b = np.asarray(model.rhs(X, tau=np.zeros(N)), dtype=float)
+        M = np.column_stack([np.asarray(model.rhs(X, tau=eye[k]), dtype=float) - b for k in range(1, N)])
+        Pi = np.linalg.inv(S @ M[:N])
+        A = M[[0, N, N + 1]] @ Pi
+        return A, Pi, S @ b[:N], b[[0, N, N + 1]] - A @ (S @ b[:N])
+
+    A0, Pi0, _, _ = rates(np.zeros(n))
+    G = -Pi0
+    G = 0.5 * (G + G.T)
+    dA, dSb = [], []
+    for j in range(n):
+        e = step * np.eye(n)[j]
+        Ap, _, sbp, _ = rates(e)
+        Am, _, sbm, _ = rates(-e)
+        dA.append((Ap - Am) / (2 * step))
+        dSb.append((sbp - sbm) / (2 * step))
+    dA = np.array(dA)
+    drift = float(np.max(np.abs(rates(0.01 * np.ones(n))[3])))
+    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+    JAr = J @ A0[1:]
+    B = np.stack([dA[:, 1 + c, :] + np.outer(A0[0], JAr[c]) for c in range(2)])
+    omega = 2 * math.pi / T
+    W = (omega * T / 2) * (B[0] - B[0].T)
+    L = np.linalg.cholesky(G)
+    Li = np.linalg.inv(L)
+    U, sv, Vt = np.linalg.svd(Li @ W @ Li.T)
+    c, s = Li.T @ U[:, 0], Li.T @ Vt[0]
+    D1 = (omega * T / 2) * c @ (B[0] - B[0].T) @ s
+    if D1 < 0:
+        s = -s
+        D1 = -D1
+    c, s = c / math.sqrt(D1), s / math.sqrt(D1)
+    return {"power_per_displacement": float(omega**2 / sv[0]), "cos": c, "sin": s, "G": G, "B": B,
+            "relaxation": np.array(dSb).T, "singular_values": sv, "drift": drift, "period": T}
+
+
+def swimmer_linear_drive(filament: Filament, *, period, displacement, theory=None, phase_condition=True) -> Drive:
+    """Joint moments of the small-amplitude optimal stroke (:func:`swimmer_small_amplitude`) for a displacement
+    per period ``displacement``: to first order tau_i = Re(tau_hat_i e^{i omega t}), i = 2..N, with
+    tau_hat = -G (i omega a - relaxation a) and a = sqrt(D) (cos - i sin) the complex joint-angle amplitudes
+    (``theory``: a result of :func:`swimmer_small_amplitude` for this filament and period, to reuse).  With
+    ``phase_condition`` the stroke is shifted in time so that the middle joint angle (that of
+    :func:`swimmer_problem`'s phase condition) has no sin(omega t) component.
+    """
+    D = _bound("displacement", displacement)
+    th = swimmer_small_amplitude(filament, period=period) if theory is None else theory
+    omega = 2 * math.pi / th["period"]
+    a = math.sqrt(D) * (th["cos"] - 1j * th["sin"])
+    if phase_condition:
+        a = a * np.exp(-1j * np.angle(a[filament.N // 2 - 1]))
+    tau_hat = -th["G"] @ (1j * omega * a - th["relaxation"] @ a)
+    n = filament.N - 1
+
+    def build(t, p):
+        return {"tau": ca.vertcat(0, *[p[1 + j] * ca.cos(p[0] * t + p[1 + n + j]) for j in range(n)])}
+
+    return Drive(("ocp-swimmer-linear", filament.N), [omega, *np.abs(tau_hat), *np.angle(tau_hat)], build)
+
+
 def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bound=None, K=20, degree=3,
                      scheme="legendre", control="constant", objective="displacement", min_displacement=None,
-                     guess_amplitude=None, phase_lag=None, wavelength=None, initial_guess=None, ipopt_options=None,
-                     objective_scale=None, replay_tol=REPLAY_TOL, max_refinements=3, verify=True, progress=None,
-                     iteration=None):
+                     guess=None, guess_amplitude=None, phase_lag=None, wavelength=None, initial_guess=None,
+                     ipopt_options=None, objective_scale=None, replay_tol=REPLAY_TOL, max_refinements=3,
+                     verify=True, progress=None, iteration=None):
     """Optimal stroke of a free N-link swimmer (see :func:`swimmer_problem`).
 
-    The initial guess is the periodic response to tau_i = A cos(omega t - (i-2) pi/2), rotated so that it
-    swims along +x, with A = ``guess_amplitude`` (default ``torque_bound``, or 10 E/L when no torque bound).
+    Initial guess (unless ``initial_guess``, a previous result): ``guess="linear"``, the small-amplitude optimum
+    (:func:`swimmer_linear_drive`, scaled to ``min_displacement``; objective "power" only), or
+    ``guess="sinusoid"``, the travelling wave tau_i = A cos(omega t - (i-2) lag) (:func:`swimmer_sinusoid_drive`;
+    ``phase_lag`` or ``wavelength``, default one wavelength along the body) with A = ``guess_amplitude``
+    (default ``torque_bound``, or 10 E/L when no torque bound).  Default: "linear" for the objective "power"
+    without a ``guess_amplitude``, else "sinusoid".  Either drive's held control is replayed to its periodic
+    state, rotated to swim along +x (:func:`_consistent_guess`).
+
+    IPOPT: the monotone barrier and MUMPS unless ``ipopt_options`` say otherwise.  At N = 40 (10.5k variables)
+    SPRAL took 8 s per iteration for this problem, MUMPS 1.3 s (SPRAL stays the default of the pinned flagellum).
 
     Returns
     -------
     OCPResult
-        ``quantities``: ``displacement``, ``lateral_displacement``, ``mean_power``.
+        ``quantities``: ``displacement``, ``lateral_displacement``, ``mean_power``, ``mean_dissipation``.
     """
     prob = swimmer_problem(filament, period=period, torque_bound=torque_bound, angle_bound=angle_bound,
                            objective=objective, min_displacement=min_displacement)
     colloc = Collocation(K=K, degree=degree, scheme=scheme, control=control)
-    if guess_amplitude is None:
-        guess_amplitude = torque_bound if torque_bound is not None else 10 * filament.E / filament.L
-    drive = swimmer_sinusoid_drive(filament, amplitude=guess_amplitude, period=period, phase_lag=phase_lag,
-                                   wavelength=wavelength)
+    if guess is None:
+        guess = "linear" if objective == "power" and guess_amplitude is None else "sinusoid"
+    if guess not in ("linear", "sinusoid"):
+        raise ValueError(f"guess must be 'linear', 'sinusoid' or None, got {guess!r}")
+    if guess == "linear":
+        if objective != "power":
+            raise ValueError("guess='linear' is the small-amplitude minimum-power stroke: it needs objective='power'")
+        if guess_amplitude is not None or phase_lag is not None or wavelength is not None:
+            raise ValueError("guess_amplitude, phase_lag and wavelength are for guess='sinusoid'")
+        drive = swimmer_linear_drive(filament, period=period, displacement=min_displacement)
+    else:
+        if guess_amplitude is None:
+            guess_amplitude = torque_bound if torque_bound is not None else 10 * filament.E / filament.L
+        guess_amplitude = _bound("guess_amplitude", guess_amplitude)
+        drive = swimmer_sinusoid_drive(filament, amplitude=guess_amplitude, period=period, phase_lag=phase_lag,
+                                       wavelength=wavelength)
     # the monotone barrier: with the adaptive one the minimum-power stroke stopped at an "acceptable level"
-    opts = {"mu_strategy": "monotone", **(ipopt_options or {})}
+    opts = {"mu_strategy": "monotone", "linear_solver": "mumps", **(ipopt_options or {})}
     return solve_problem(prob, colloc, initial_guess=initial_guess, ipopt_options=opts, guess_drive=drive,
-                         objective_scale=objective_scale, replay_tol=replay_tol, max_refinements=max_refinements, verify=verify, progress=progress,
-                         iteration=iteration)
+                         objective_scale=objective_scale, replay_tol=replay_tol, max_refinements=max_refinements,
+                         verify=verify, progress=progress, iteration=iteration)

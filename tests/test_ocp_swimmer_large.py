@@ -1,0 +1,105 @@
+"""Free N-link swimmer beyond three links: the minimum-power stroke against its CVODES replay, the travelling
+wave of torques, and the small-amplitude theory of the same model.
+
+The small-amplitude theory (:func:`ocp.swimmer_small_amplitude`) is built from the model's right-hand side
+alone (no collocation): here it is first checked against CVODES simulations of a sinusoidal stroke, then used
+to check the optimal-control result (P_min = D omega^2 / sigma_1 to second order in the amplitude).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import nlink_casadi as nc
+import ocp
+from ocp.ready_made import _periodic_run
+
+N = 10
+FIL = nc.Filament(N, base="free")
+T = 1.0
+OMEGA = 2 * math.pi / T
+
+
+@pytest.fixture(scope="module")
+def theory():
+    return ocp.swimmer_small_amplitude(FIL, period=T)
+
+
+@pytest.fixture(scope="module")
+def wave():
+    """The default travelling wave (one wavelength along the body) at a small torque amplitude."""
+    return ocp.swimmer_sinusoid_performance(FIL, period=T, amplitude=0.5)
+
+
+def test_small_amplitude_theory_matches_cvodes(theory):
+    th = theory
+    assert th["drift"] < 1e-9  # a static shape does not swim
+    drive = ocp.swimmer_sinusoid_drive(FIL, amplitude=0.05, period=T)
+    ts = np.linspace(0.0, T, 129)
+    traj, sel, _ = _periodic_run(FIL, drive, T, None, ts)
+    X = traj.X[sel]
+    alpha = np.diff(X[:-1, :N], axis=1)
+    F = 2 * np.fft.rfft(alpha, axis=0)[1] / len(alpha)
+    c, s = F.real, -F.imag  # alpha = c cos + s sin (first harmonic)
+    D = np.array([OMEGA * T / 2 * c @ (b - b.T) @ s for b in th["B"]])
+    P = OMEGA**2 / 2 * (c @ th["G"] @ c + s @ th["G"] @ s)
+    assert np.linalg.norm(D) == pytest.approx(np.linalg.norm(X[-1, N:] - X[0, N:]), rel=1e-3)
+    assert P == pytest.approx(traj.dissipation()[sel][:-1].mean(), rel=1e-3)
+
+
+@pytest.fixture(scope="module")
+def min_power(wave):
+    D = wave["displacement"]
+    return {f: ocp.optimize_swimmer(FIL, period=T, objective="power", min_displacement=f * D, K=10,
+                                    control="polynomial") for f in (1.0, 0.25)}
+
+
+def test_min_power_agrees_with_replay_and_beats_the_wave(min_power, wave):
+    res = min_power[1.0]
+    assert res.success, res.message
+    rep = res.replay
+    assert rep.objective_rel_diff < 0.01
+    assert rep.quantities["displacement"] == pytest.approx(wave["displacement"], rel=1e-3)
+    # the travelling wave is feasible for the same displacement: the optimum must not dissipate more
+    assert rep.objective < wave["mean_dissipation"]
+    # mean power of the moments and mean dissipation agree on the periodic replay
+    assert rep.quantities["mean_power"] == pytest.approx(rep.objective, rel=1e-3)
+
+
+def test_min_power_tends_to_the_small_amplitude_optimum(min_power, wave, theory):
+    ratio = theory["power_per_displacement"]
+    excess = {}
+    for f, res in min_power.items():
+        assert res.success, res.message
+        D = f * wave["displacement"]
+        excess[f] = res.replay.objective / (ratio * D) - 1
+        # theory is a lower bound to second order; finite amplitude adds a correction of order D
+        assert -0.01 < excess[f] < 0.1
+    # the correction scales like the amplitude squared, i.e. like D: 4x smaller D, about 4x smaller excess
+    assert abs(excess[0.25]) < 0.4 * abs(excess[1.0])
+
+
+def test_travelling_wave_lag_and_bad_inputs():
+    assert ocp.swimmer_phase_lag(FIL) == pytest.approx(2 * math.pi / N)
+    assert ocp.swimmer_phase_lag(nc.Filament(3, base="free")) == pytest.approx(math.pi / 2)
+    assert ocp.swimmer_phase_lag(FIL, wavelength=0.5) == pytest.approx(2 * math.pi * 0.1 / 0.5)
+    with pytest.raises(ValueError, match="not both"):
+        ocp.swimmer_phase_lag(FIL, phase_lag=1.0, wavelength=1.0)
+    with pytest.raises(ValueError, match="wavelength"):
+        ocp.swimmer_sinusoid_drive(FIL, amplitude=1.0, period=T, wavelength=0.0)
+    with pytest.raises(ValueError, match="phase_lag"):
+        ocp.swimmer_sinusoid_performance(FIL, period=T, amplitude=1.0, phase_lag=float("nan"))
+    with pytest.raises(ValueError, match="guess"):
+        ocp.optimize_swimmer(FIL, period=T, objective="power", min_displacement=1e-3, guess="square")
+    with pytest.raises(ValueError, match="guess='linear'"):
+        ocp.optimize_swimmer(FIL, period=T, torque_bound=1.0, guess="linear")
+    with pytest.raises(ValueError, match="guess='sinusoid'"):
+        ocp.optimize_swimmer(FIL, period=T, objective="power", min_displacement=1e-3, guess="linear",
+                             wavelength=1.0)
+    with pytest.raises(ValueError, match="min_displacement"):
+        ocp.swimmer_problem(FIL, period=T, objective="power", min_displacement=-1e-3)
+    with pytest.raises(ValueError, match="displacement"):
+        ocp.swimmer_linear_drive(FIL, period=T, displacement=0.0)
+    with pytest.raises(ValueError, match="base='free'"):
+        ocp.swimmer_small_amplitude(nc.Filament(4, base="pinned"), period=T)
