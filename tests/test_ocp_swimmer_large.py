@@ -73,11 +73,12 @@ def test_min_power_tends_to_the_small_amplitude_optimum(min_power, wave, theory)
     for f, res in min_power.items():
         assert res.success, res.message
         D = f * wave["displacement"]
-        excess[f] = res.replay.objective / (ratio * D) - 1
-        # theory is a lower bound to second order; finite amplitude adds a correction of order D
-        assert -0.01 < excess[f] < 0.1
-    # the correction scales like the amplitude squared, i.e. like D: 4x smaller D, about 4x smaller excess
-    assert abs(excess[0.25]) < 0.4 * abs(excess[1.0])
+        # the collocation optimum (its discretisation error is the replay's business, checked above): the theory
+        # is the second-order minimum, finite amplitude adds a positive correction of order D
+        excess[f] = res.objective / (ratio * D) - 1
+        assert 0 < excess[f] < 0.05
+    # measured 2.3 % and 0.57 %: the correction scales like the amplitude squared, i.e. like D
+    assert excess[0.25] < 0.3 * excess[1.0]
 
 
 def test_travelling_wave_lag_and_bad_inputs():
