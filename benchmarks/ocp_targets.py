@@ -98,26 +98,53 @@ def flagellum(N, Sp, A, *, K, bandwidth=()):
     return out
 
 
-def swimmer(N, *, K, period=1.0, amplitude=None):
-    """Free swimmer: minimum mean power for the displacement per period of sinusoidal joint torques."""
+#: torque amplitudes of the reference travelling wave of the swimmer rows (E = L = 1): the minimum power is
+#: computed for the displacement of each; halving A divides D by 4 (small-amplitude check, see swimmer())
+SWIMMER_AMPLITUDES = (0.25, 0.125)
+
+
+def swimmer(N, *, K, period=1.0, amplitudes=SWIMMER_AMPLITUDES):
+    """Free swimmer: minimum mean power for the displacement per period of a travelling wave of joint torques.
+
+    The wave tau_i = A cos(omega t - (i-2) 2 pi / N) (one wavelength along the body,
+    :func:`ocp.swimmer_sinusoid_drive`) is simulated with CVODES to its periodic state: displacement D and mean
+    dissipation (the mean power; the optimum must not exceed it, the wave being feasible).  The optimum
+    (:func:`ocp.optimize_swimmer`, polynomial torques, guess: the small-amplitude optimum) is printed with its
+    CVODES replay and beside the small-amplitude theory P = D omega^2 / sigma_1 (:func:`ocp.swimmer_small_amplitude`,
+    from the model's right-hand side alone), which the optimum approaches from above as D -> 0 with an excess
+    proportional to D.
+    """
     fil = nc.Filament(N, base="free")
-    A = 2.0 * fil.E / fil.L if amplitude is None else amplitude
     t0 = time.perf_counter()
-    sin = ocp.swimmer_sinusoid_performance(fil, period=period, amplitude=A)
-    t_sin = time.perf_counter() - t0
-    res = ocp.optimize_swimmer(fil, period=period, K=K, control="polynomial", objective="power",
-                               min_displacement=sin["displacement"], guess_amplitude=A, ipopt_options=IPOPT)
-    row = _row_common(res)
-    row.update({"N": N, "period": period, "amplitude": A, "sinusoid_displacement": sin["displacement"],
-                "sinusoid_power": sin["mean_power"], "sinusoid_time": t_sin,
-                "power_replay": None if res.replay is None else res.replay.quantities["mean_power"],
-                "displacement_replay": None if res.replay is None else res.replay.quantities["displacement"]})
-    print(f"swimmer N = {N}: sinusoidal torques (A = {A:g}, lag pi/2) displacement {sin['displacement']:.6g}, power "
-          f"{sin['mean_power']:.6g}; min power for that displacement: {res.status}, success {res.success}, K = "
-          f"{row['K']}, {row['iterations']} iterations, total {row['total_time']:.1f} s; power {res.objective:.6g}, "
-          f"replay {_fmt(row['replay'], '.6g')} (rel. diff {_fmt(row['rel_diff'], '.1e')}), displacement replay "
-          f"{_fmt(row['displacement_replay'], '.6g')}", flush=True)
-    return row
+    th = ocp.swimmer_small_amplitude(fil, period=period)
+    t_th = time.perf_counter() - t0
+    rows = []
+    for A in amplitudes:
+        t0 = time.perf_counter()
+        wave = ocp.swimmer_sinusoid_performance(fil, period=period, amplitude=A)
+        t_wave = time.perf_counter() - t0
+        D = wave["displacement"]
+        res = ocp.optimize_swimmer(fil, period=period, K=K, control="polynomial", objective="power",
+                                   min_displacement=D, ipopt_options=IPOPT)
+        row = _row_common(res)
+        theory = th["power_per_displacement"] * D
+        row.update({"N": N, "period": period, "amplitude": A, "phase_lag": wave["phase_lag"],
+                    "wave_displacement": D, "wave_dissipation": wave["mean_dissipation"],
+                    "wave_power_sampled": wave["mean_power"], "wave_time": t_wave,
+                    "theory_power": theory, "theory_time": t_th,
+                    "theory_gap": float(th["singular_values"][2] / th["singular_values"][0]),
+                    "objective_vs_theory": res.objective / theory - 1,
+                    "power_replay": None if res.replay is None else res.replay.quantities["mean_power"],
+                    "displacement_replay": None if res.replay is None else res.replay.quantities["displacement"]})
+        print(f"swimmer N = {N}: wave A = {A:g} (lag 2 pi/N) displacement {D:.6g}, dissipation "
+              f"{wave['mean_dissipation']:.6g} (CVODES); small-amplitude minimum {theory:.6g}; optimum: "
+              f"{res.status}, success {res.success}, K = {row['K']}, {row['iterations']} iterations, IPOPT "
+              f"{row['ipopt_time']:.1f} s, total {row['total_time']:.1f} s; power {res.objective:.6g} "
+              f"({row['objective_vs_theory']:+.2%} vs theory), replay {_fmt(row['replay'], '.6g')} (rel. diff "
+              f"{_fmt(row['rel_diff'], '.1e')}), displacement replay {_fmt(row['displacement_replay'], '.6g')}",
+              flush=True)
+        rows.append(row)
+    return rows
 
 
 def _fmt(v, spec):
@@ -150,14 +177,19 @@ def markdown(results):
 
 
 def swimmer_markdown(rows):
-    lines = ["| N | success | K | iterations | total (s) | min power (collocation) | replay | rel. diff | "
-             "sinusoid's power | displacement (replay / required) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| N | wave A | D | success | K | iterations | IPOPT (s) | total (s) | min power (collocation) | replay | "
+             "rel. diff | wave's power | replay / wave | small-amplitude theory | collocation vs theory | "
+             "displacement replay / D |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        d = r["displacement_replay"]
-        disp = "-" if d is None else f"{d / r['sinusoid_displacement']:.4f}"
-        lines.append(f"| {r['N']} | {r['success']} | {r['K']} | {r['iterations']} | {r['total_time']:.1f} | "
-                     f"{r['objective']:.6g} | {_fmt(r['replay'], '.6g')} | {_fmt(r['rel_diff'], '.1e')} | "
-                     f"{r['sinusoid_power']:.6g} | {disp} |")
+        if "wave_displacement" not in r:  # a row of the earlier format
+            continue
+        d, p = r["displacement_replay"], r["replay"]
+        lines.append(f"| {r['N']} | {r['amplitude']:g} | {r['wave_displacement']:.4e} | {r['success']} | {r['K']} | "
+                     f"{r['iterations']} | {r['ipopt_time']:.1f} | {r['total_time']:.1f} | {r['objective']:.5e} | "
+                     f"{_fmt(p, '.5e')} | {_fmt(r['rel_diff'], '.1e')} | {r['wave_dissipation']:.5e} | "
+                     f"{'-' if p is None else format(p / r['wave_dissipation'], '.4f')} | {r['theory_power']:.5e} | "
+                     f"{r['objective_vs_theory']:+.2%} | "
+                     f"{'-' if d is None else format(d / r['wave_displacement'], '.6f')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -180,7 +212,7 @@ def main(argv=None):
     print(f"threads: {env}")
     results = [flagellum(N, args.Sp, args.torque_bound, K=args.K, bandwidth=args.bandwidth if i == 0 else ())
                for i, N in enumerate(args.N)]
-    swimmers = [swimmer(N, K=args.K) for N in args.swimmer]
+    swimmers = [row for N in args.swimmer for row in swimmer(N, K=args.K)]
     # a run without flagellum sizes (``--N``) or without swimmer sizes (``--swimmer``) keeps the other part of an
     # existing table in the output folder, so that one part can be rerun alone
     previous = out / "ocp_targets.json"

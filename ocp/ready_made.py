@@ -856,10 +856,10 @@ def swimmer_linear_drive(filament: Filament, *, period, displacement, theory=Non
 
 
 def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bound=None, K=20, degree=3,
-                     scheme="legendre", control="constant", objective="displacement", min_displacement=None,
-                     guess=None, guess_amplitude=None, phase_lag=None, wavelength=None, initial_guess=None,
-                     ipopt_options=None, objective_scale=None, replay_tol=REPLAY_TOL, max_refinements=3,
-                     verify=True, progress=None, iteration=None):
+                     scheme="legendre", control="constant", harmonics=None, objective="displacement",
+                     min_displacement=None, guess=None, guess_amplitude=None, phase_lag=None, wavelength=None,
+                     initial_guess=None, ipopt_options=None, objective_scale=None, replay_tol=REPLAY_TOL,
+                     max_refinements=3, verify=True, progress=None, iteration=None):
     """Optimal stroke of a free N-link swimmer (see :func:`swimmer_problem`).
 
     Initial guess (unless ``initial_guess``, a previous result): ``guess="linear"``, the small-amplitude optimum
@@ -880,7 +880,7 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     """
     prob = swimmer_problem(filament, period=period, torque_bound=torque_bound, angle_bound=angle_bound,
                            objective=objective, min_displacement=min_displacement)
-    colloc = Collocation(K=K, degree=degree, scheme=scheme, control=control)
+    colloc = Collocation(K=K, degree=degree, scheme=scheme, control=control, harmonics=harmonics)
     if guess is None:
         guess = "linear" if objective == "power" and guess_amplitude is None else "sinusoid"
     if guess not in ("linear", "sinusoid"):
