@@ -99,8 +99,12 @@ def flagellum(N, Sp, A, *, K, bandwidth=()):
 
 
 #: torque amplitudes of the reference travelling wave of the swimmer rows (E = L = 1): the minimum power is
-#: computed for the displacement of each; halving A divides D by 4 (small-amplitude check, see swimmer())
-SWIMMER_AMPLITUDES = (0.25, 0.125)
+#: computed for the displacement of each; halving A divides D by 4 (small-amplitude check, see swimmer()).
+#: At N = 40 the waves of A = 0.2 and 0.25 (D = 3.5e-4, 5.5e-4) did not converge (IPOPT wandered off after
+#: 40-50 iterations; docs/optimal_control.md)
+SWIMMER_AMPLITUDES = (0.1, 0.05)
+#: a shorter wall-time cap per solve for the swimmer (up to 1 + 3 refinement solves per row)
+SWIMMER_IPOPT = {"max_wall_time": 150.0}
 
 
 def swimmer(N, *, K, period=1.0, amplitudes=SWIMMER_AMPLITUDES):
@@ -125,7 +129,7 @@ def swimmer(N, *, K, period=1.0, amplitudes=SWIMMER_AMPLITUDES):
         t_wave = time.perf_counter() - t0
         D = wave["displacement"]
         res = ocp.optimize_swimmer(fil, period=period, K=K, control="polynomial", objective="power",
-                                   min_displacement=D, ipopt_options=IPOPT)
+                                   min_displacement=D, ipopt_options=SWIMMER_IPOPT)
         row = _row_common(res)
         theory = th["power_per_displacement"] * D
         row.update({"N": N, "period": period, "amplitude": A, "phase_lag": wave["phase_lag"],
@@ -201,6 +205,9 @@ def main(argv=None):
     ap.add_argument("--torque-bound", type=float, default=1.0)
     ap.add_argument("--bandwidth", type=int, nargs="*", default=[1, 3, 5, 9])
     ap.add_argument("--swimmer", type=int, nargs="*", default=[20, 40], help="free-swimmer sizes N")
+    ap.add_argument("--swimmer-K", type=int, nargs="*", default=[20, 15],
+                    help="swimmer intervals, one per swimmer size (the last repeats); N = 40: K = 20 stalled where K = "
+                         "15 converged; N = 20: K = 15 left the replay 22 %% off (K = 20 then 40: 0.3 %%)")
     ap.add_argument("--quick", action="store_true", help="N = 10, 20, K = 12, harmonics 1 3: a smoke run")
     ap.add_argument("--out", default=None, help="output folder (default benchmarks/figures; --quick: a temp folder)")
     args = ap.parse_args(argv)
@@ -212,7 +219,8 @@ def main(argv=None):
     print(f"threads: {env}")
     results = [flagellum(N, args.Sp, args.torque_bound, K=args.K, bandwidth=args.bandwidth if i == 0 else ())
                for i, N in enumerate(args.N)]
-    swimmers = [row for N in args.swimmer for row in swimmer(N, K=args.K)]
+    Ks = list(args.swimmer_K) or [20]
+    swimmers = [row for i, N in enumerate(args.swimmer) for row in swimmer(N, K=Ks[min(i, len(Ks) - 1)])]
     # a run without flagellum sizes (``--N``) or without swimmer sizes (``--swimmer``) keeps the other part of an
     # existing table in the output folder, so that one part can be rerun alone
     previous = out / "ocp_targets.json"
