@@ -870,6 +870,10 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     without a ``guess_amplitude``, else "sinusoid".  Either drive's held control is replayed to its periodic
     state, rotated to swim along +x (:func:`_consistent_guess`).
 
+    ``K``, ``degree``, ``scheme``, ``control``, ``harmonics``: the :class:`~ocp.transcription.Collocation`;
+    ``objective_scale``, ``replay_tol``, ``max_refinements``, ``verify``, ``progress``, ``iteration``: as in
+    :func:`solve_problem`.
+
     IPOPT: the monotone barrier and MUMPS unless ``ipopt_options`` say otherwise.  At N = 40 (10.5k variables)
     SPRAL took 8 s per iteration for this problem, MUMPS 1.3 s (SPRAL stays the default of the pinned flagellum).
 
