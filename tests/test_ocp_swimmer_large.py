@@ -13,7 +13,6 @@ import pytest
 
 import nlink_casadi as nc
 import ocp
-from ocp.ready_made import _periodic_run
 
 N = 10
 FIL = nc.Filament(N, base="free")
@@ -36,8 +35,11 @@ def test_small_amplitude_theory_matches_cvodes(theory):
     th = theory
     assert th["drift"] < 1e-9  # a static shape does not swim
     drive = ocp.swimmer_sinusoid_drive(FIL, amplitude=0.05, period=T)
-    ts = np.linspace(0.0, T, 129)
-    traj, sel, _ = _periodic_run(FIL, drive, T, None, ts)
+    n_tr = ocp.transient_periods(FIL, T)  # then the motion is periodic to ~1e-5 of its amplitude
+    grid = np.concatenate([np.linspace(0.0, n_tr * T, 4 * n_tr + 1)[:-1], n_tr * T + np.linspace(0.0, T, 129)])
+    traj = nc.simulate(FIL, np.zeros(N), grid, rtol=1e-9, atol=1e-11, drive=drive, actuated=True)
+    assert traj.success
+    sel = grid >= n_tr * T
     X = traj.X[sel]
     alpha = np.diff(X[:-1, :N], axis=1)
     F = 2 * np.fft.rfft(alpha, axis=0)[1] / len(alpha)
