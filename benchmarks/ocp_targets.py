@@ -12,7 +12,8 @@ and the thrust that a finite bandwidth costs (torque = a few odd harmonics, ``co
 smallest N; the free swimmer (``--swimmer``, N = 20, 40): minimum power for the displacement of a travelling wave
 of joint torques, beside the wave's dissipation and the small-amplitude theory (:func:`swimmer`).  Every optimum
 is printed with its CVODES replay (to the periodic state).  Times are single runs (wall clock) on this shared
-2-core machine with 1 BLAS thread and 1 OpenMP thread (SPRAL; MUMPS for the swimmer); "total" is the whole call: guess, NLP build, IPOPT, replay and any mesh refinement.
+2-core machine with 1 BLAS thread and 1 OpenMP thread (SPRAL; MUMPS for the swimmer); "total" is the whole
+call: guess, NLP build, IPOPT, replay and any mesh refinement.
 
 Writes benchmarks/figures/ocp_targets.json and benchmarks/figures/ocp_targets.md (``--quick`` writes to
 ``--out``, default a temporary folder, never over the committed tables).
