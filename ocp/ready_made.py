@@ -874,7 +874,8 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     ``objective_scale``, ``replay_tol``, ``max_refinements``, ``verify``, ``progress``, ``iteration``: as in
     :func:`solve_problem`.
 
-    IPOPT: the monotone barrier and MUMPS unless ``ipopt_options`` say otherwise.  At N = 40 (10.5k variables)
+    IPOPT: the monotone barrier, MUMPS and no stop at the "acceptable level" (``acceptable_iter`` 0) unless
+    ``ipopt_options`` say otherwise.  At N = 40 (10.5k variables)
     SPRAL took 8 s per iteration for this problem, MUMPS 1.3 s (SPRAL stays the default of the pinned flagellum).
 
     Returns
@@ -901,8 +902,11 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
         guess_amplitude = _bound("guess_amplitude", guess_amplitude)
         drive = swimmer_sinusoid_drive(filament, amplitude=guess_amplitude, period=period, phase_lag=phase_lag,
                                        wavelength=wavelength)
-    # the monotone barrier: with the adaptive one the minimum-power stroke stopped at an "acceptable level"
-    opts = {"mu_strategy": "monotone", "linear_solver": "mumps", **(ipopt_options or {})}
+    # the monotone barrier: with the adaptive one the minimum-power stroke stopped at an "acceptable level";
+    # acceptable_iter 0: never stop at IPOPT's acceptable level (which solve_problem counts as a failure) but go on
+    # to the tolerance: at N = 40, D = 2.2e-5 the "acceptable" stop came after 42 iterations, the converged
+    # optimum after 63
+    opts = {"mu_strategy": "monotone", "linear_solver": "mumps", "acceptable_iter": 0, **(ipopt_options or {})}
     return solve_problem(prob, colloc, initial_guess=initial_guess, ipopt_options=opts, guess_drive=drive,
                          objective_scale=objective_scale, replay_tol=replay_tol, max_refinements=max_refinements,
                          verify=verify, progress=progress, iteration=iteration)
