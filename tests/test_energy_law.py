@@ -88,3 +88,30 @@ def test_power_formula_catches_a_wrong_term():
     E, D = traj.energy(), traj.dissipation()
     residual = abs(E[-1] - E[1] - np.sum(weights * (wrong - D)))
     assert residual > 0.1 * np.sum(weights * (np.abs(wrong) + D))
+
+
+@pytest.mark.parametrize("N, base", [(40, "free"), (160, "pinned")])
+def test_power_identity_holds_at_any_state_at_large_N(N, base):
+    # pointwise, without an integrator: P(X, tau) = grad E(X) . Xdot(X, tau) + D(X, tau) at a generic state, with
+    # grad E by CasADi's differentiation of the energy output and the contact forces solved from the residual.
+    # (Sampled along a CVODES run the mean of P is ill-conditioned at large N - see Trajectory.power - but the
+    # identity itself is exact.)
+    import casadi as ca
+
+    fil = nc.Filament(N, base=base)
+    fn = nc.build_model(fil, actuated=True).implicit
+    rng = np.random.default_rng(1)
+    X = np.concatenate([0.3 * np.sin(0.7 * np.arange(N)), np.zeros(fil.n_state - N)])
+    X = X + 0.01 * rng.standard_normal(fil.n_state)
+    tau = 0.5 * rng.standard_normal(N)
+    Xs, taus = ca.SX.sym("X", fil.n_state), ca.SX.sym("tau", N)
+    lam = ca.SX.sym("lam", fn.size1_in(fn.n_in() - 1))
+    out = dict(zip(fn.name_out(), fn(Xs, taus, lam)))
+    res = ca.Function("res", [Xs, taus, lam], [out["residual"], ca.jacobian(out["residual"], lam)])
+    r0, J0 = res(X, tau, np.zeros(lam.numel()))
+    lam_v = -np.linalg.solve(np.array(J0), np.array(r0).ravel())  # the residual is linear in lam
+    f = ca.Function("f", [Xs, taus, lam], [out["xdot"], ca.gradient(out["energy"], Xs), out["dissipation"],
+                                           out["power"]])
+    xdot, grad_E, D, P = (np.array(v, dtype=float).ravel() for v in f(X, tau, lam_v))
+    assert np.max(np.abs(np.array(res(X, tau, lam_v)[0]))) < 1e-8 * np.max(np.abs(np.array(r0)))
+    assert grad_E @ xdot + D[0] == pytest.approx(P[0], rel=1e-12)
