@@ -401,7 +401,7 @@ def optimize_flagellum(filament: Filament, *, period, torque_bound, K=20, degree
         defaults["spral_u"] = POWER_SPRAL_PIVOT_TOL
     ipopt_options = {**defaults, **(ipopt_options or {})}
     return solve_problem(prob, colloc, initial_guess=initial_guess, ipopt_options=ipopt_options,
-                         guess_drive=guess_drive,
+                         guess_drive=guess_drive, guess_by_interval=True,
                          objective_scale=THRUST_OBJECTIVE_SCALE if objective == "thrust" else None,
                          replay_tol=replay_tol, max_refinements=max_refinements, verify=verify, progress=progress,
                          iteration=iteration)
@@ -511,8 +511,8 @@ def _guess_from_result(prob, tr, prev):
 
 
 def solve_problem(prob, colloc, *, initial_guess=None, ipopt_options=None, guess_amplitude=None, guess_drive=None,
-                  objective_scale=None, replay_tol=REPLAY_TOL, max_refinements=3, verify=True, progress=None,
-                  iteration=None):
+                  guess_by_interval=False, objective_scale=None, replay_tol=REPLAY_TOL, max_refinements=3,
+                  verify=True, progress=None, iteration=None):
     """Transcribe and solve a flagellum or swimmer problem, and check the optimum against its CVODES replay.
 
     The first solve starts from ``initial_guess`` (a previous :class:`~ocp.result.OCPResult`: any mesh, and
@@ -522,6 +522,12 @@ def solve_problem(prob, colloc, *, initial_guess=None, ipopt_options=None, guess
     ``replay_tol`` (relative), the mesh is refined (:func:`refine_mesh`) and the problem re-solved from the
     previous solution, at most ``max_refinements`` times.  The result is a success only if IPOPT converged
     (``Solve_Succeeded``; an "acceptable level" stop is not) and the replay agrees.
+
+    ``guess_by_interval``: for polynomial controls, take the guessed states from a replay one interval at a time
+    (:func:`ocp.result.interval_states`) instead of one CVODES run, which leaves defect spikes at the mesh points
+    at large N.  Measured both ways, so not a default: the pinned minimum-power dual at N = 160 needs it
+    (:func:`optimize_flagellum` sets it), while the free swimmer at N = 20 (A = 0.05) converged in 13 iterations
+    from the single run and not in 156 s from the interval replay.
 
     ``progress(row)`` is called after each solve and replay (row: the dict appended to ``refinements``);
     ``iteration(k, objective, infeasibility)`` after each IPOPT iteration (:meth:`TranscribedProblem.solver`).
@@ -533,6 +539,8 @@ def solve_problem(prob, colloc, *, initial_guess=None, ipopt_options=None, guess
         K, iterations, solve time, objective, replay, relative difference, status) and ``total_time`` [s].
     """
     replay_tol = _bound("replay_tol", replay_tol)
+    if not isinstance(guess_by_interval, bool):
+        raise TypeError(f"guess_by_interval must be True or False, got {guess_by_interval!r}")
     if isinstance(max_refinements, bool) or not isinstance(max_refinements, numbers.Integral) or max_refinements < 0:
         raise ValueError(f"max_refinements must be an integer >= 0, got {max_refinements!r}")
     start = time.perf_counter()
@@ -540,7 +548,7 @@ def solve_problem(prob, colloc, *, initial_guess=None, ipopt_options=None, guess
     if initial_guess is not None:
         w0 = _guess_from_result(prob, tr, initial_guess)
     else:
-        w0 = _sinusoid_guess(prob, tr, colloc, guess_amplitude, guess_drive)
+        w0 = _sinusoid_guess(prob, tr, colloc, guess_amplitude, guess_drive, by_interval=guess_by_interval)
     res = tr.solve(w0, ipopt_options=_ipopt(ipopt_options), objective_scale=objective_scale, iteration=iteration)
     if not verify:
         res.total_time = time.perf_counter() - start
@@ -584,15 +592,15 @@ def solve_problem(prob, colloc, *, initial_guess=None, ipopt_options=None, guess
     return res
 
 
-def _sinusoid_guess(prob, tr, colloc, guess_amplitude, guess_drive):
+def _sinusoid_guess(prob, tr, colloc, guess_amplitude, guess_drive, *, by_interval=False):
     """NLP vector from a sinusoidal drive: its control samples replayed to their periodic state
     (:func:`_consistent_guess`), for a pinned flagellum and a free swimmer alike."""
     if guess_drive is None:
         guess_drive = sinusoid_drive(prob.filament, amplitude=guess_amplitude, period=prob.period)
-    return _consistent_guess(prob, tr, guess_drive)
+    return _consistent_guess(prob, tr, guess_drive, by_interval=by_interval)
 
 
-def _consistent_guess(prob, tr, drive):
+def _consistent_guess(prob, tr, drive, *, by_interval=False):
     """Initial NLP vector whose states are the periodic motion under the NLP's own control.
 
     The drive's tau is sampled at the control nodes (held per interval, or interpolated at the collocation
@@ -602,7 +610,8 @@ def _consistent_guess(prob, tr, drive):
     swimmer, translated to r_1(0) = 0 and rotated so that it swims along +x (for a free base only the angles are
     periodic).  Pairing the states of the smooth drive with the held control instead started the NLP up to 0.16
     apart, and more so as N grew (x8 per doubling); for the free swimmer at N = 20 (|tau_i| <= 2, maximum
-    displacement) its initial infeasibility was 508, against 0.13 with this guess.  For polynomial controls the
+    displacement) its initial infeasibility was 508, against 0.13 with this guess.  With ``by_interval``, for
+    polynomial controls the
     states at the mesh and collocation times come from a second replay, one interval at a time
     (:func:`ocp.result.interval_states`), from that periodic state: a single run lets CVODES step past a mesh
     point into the next interval's control, which at N = 160 (minimum power, polynomial control) left a
@@ -625,7 +634,7 @@ def _consistent_guess(prob, tr, drive):
     fine = np.linspace(0.0, T, 8 * K + 1)
     grid = np.unique(np.concatenate([starts, coll, fine]))
     XX = periodic_motion(prob, held, grid, rtol=1e-8, atol=1e-10, tol=1e-7, max_periods=8)
-    if col.control == "polynomial":
+    if by_interval and col.control == "polynomial":
         # the mesh and collocation states replayed interval by interval (ocp.result.interval_states) from the
         # periodic state in the gauges above.  Not for held controls: their jumps are real, the guess's
         # defects came out the same (N = 40, K = 10: 0.17 either way; N = 160 initial infeasibility 6.80 either
@@ -897,8 +906,9 @@ def swimmer_linear_drive(filament: Filament, *, period, displacement, theory=Non
 
 
 def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bound=None, K=20, degree=3,
-                     scheme="legendre", control="constant", harmonics=None, objective="displacement",
-                     min_displacement=None, guess=None, guess_amplitude=None, phase_lag=None, wavelength=None,
+                     scheme="legendre", control="constant", harmonics=None, continuous=False,
+                     objective="displacement", min_displacement=None, guess=None, guess_amplitude=None,
+                     phase_lag=None, wavelength=None,
                      initial_guess=None, ipopt_options=None, objective_scale=None, replay_tol=REPLAY_TOL,
                      max_refinements=3, verify=True, progress=None, iteration=None):
     """Optimal stroke of a free N-link swimmer (see :func:`swimmer_problem`).
@@ -911,7 +921,8 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     without a ``guess_amplitude``, else "sinusoid".  Either drive's held control is replayed to its periodic
     state, rotated to swim along +x (:func:`_consistent_guess`).
 
-    ``K``, ``degree``, ``scheme``, ``control``, ``harmonics``: the :class:`~ocp.transcription.Collocation`;
+    ``K``, ``degree``, ``scheme``, ``control``, ``harmonics``, ``continuous``: the
+    :class:`~ocp.transcription.Collocation`;
     ``objective_scale``, ``replay_tol``, ``max_refinements``, ``verify``, ``progress``, ``iteration``: as in
     :func:`solve_problem`.
 
@@ -926,7 +937,8 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     """
     prob = swimmer_problem(filament, period=period, torque_bound=torque_bound, angle_bound=angle_bound,
                            objective=objective, min_displacement=min_displacement)
-    colloc = Collocation(K=K, degree=degree, scheme=scheme, control=control, harmonics=harmonics)
+    colloc = Collocation(K=K, degree=degree, scheme=scheme, control=control, harmonics=harmonics,
+                         continuous=continuous)
     if guess is None:
         guess = "linear" if objective == "power" and guess_amplitude is None else "sinusoid"
     if guess not in ("linear", "sinusoid"):

@@ -64,6 +64,10 @@ class Collocation:
         Default: K uniform intervals.  :meth:`graded` builds meshes refined after control switches.
     harmonics : int, optional
         H for ``control="fourier"`` (1..200).
+    continuous : bool, default False
+        ``control="polynomial"`` only: each interval's polynomial ends where the next one begins (periodically),
+        one equality per control and mesh point.  A jump of the control makes the stiff filament relax in
+        c_perp h^4 / (48 E) after each mesh point, work that the collocation does not see and the replay does.
     """
 
     K: int = 20
@@ -72,6 +76,7 @@ class Collocation:
     control: str = "constant"
     mesh: tuple = None
     harmonics: int = None
+    continuous: bool = False
 
     def __post_init__(self):
         if self.mesh is not None:
@@ -103,6 +108,10 @@ class Collocation:
                 raise ValueError(f"control='fourier' needs harmonics, an integer in 1..200, got {H!r}")
         elif self.harmonics is not None:
             raise ValueError("harmonics applies to control='fourier' only")
+        if not isinstance(self.continuous, bool):
+            raise TypeError(f"continuous must be True or False, got {self.continuous!r}")
+        if self.continuous and self.control != "polynomial":
+            raise ValueError(f"continuous=True applies to control='polynomial' only, got control={self.control!r}")
 
     def fourier_basis(self, t, period) -> np.ndarray:
         """Fourier basis [1, cos wt, sin wt, ..., cos Hwt, sin Hwt] at times t: shape (2H+1, n_t)."""
@@ -167,7 +176,7 @@ class Collocation:
     def with_mesh(self, mesh):
         """The same settings on another mesh (interval end points as fractions of the period)."""
         return Collocation(K=None, degree=self.degree, scheme=self.scheme, control=self.control, mesh=tuple(mesh),
-                           harmonics=self.harmonics)
+                           harmonics=self.harmonics, continuous=self.continuous)
 
     @property
     def fractions(self) -> np.ndarray:
@@ -342,6 +351,14 @@ class TranscribedProblem:
             Qprev = ca.horzcat(ca.MX.zeros(n_q, 1), QQ[:, :K - 1])
             g.append(ca.vec(QQ - Qprev - incr))
             lbg.append(np.zeros(n_q * K))
+        if colloc.continuous:  # the control polynomial of interval k ends where that of k+1 (mod K) begins
+            ends = np.array([lagrange_poly(colloc.points, j)(1.0) for j in range(n_uc)])
+            begins = np.array([lagrange_poly(colloc.points, j)(0.0) for j in range(n_uc)])
+            Ucols = [ca.reshape(UU[:, k], n_u, n_uc) for k in range(K)]
+            jumps = [ca.mtimes(Ucols[(k + 1) % K], ca.DM(begins)) - ca.mtimes(Ucols[k], ca.DM(ends))
+                     for k in range(K)]
+            g.append(ca.vertcat(*jumps))
+            lbg.append(np.zeros(n_u * K))
         ubg = [a.copy() for a in lbg]
         # values at every collocation point, ordered interval by interval
         X_pts = ca.reshape(XC, n_x, d * K)

@@ -213,6 +213,27 @@ def test_interval_replay_has_no_defect_spike_at_mesh_points():
     g = np.array(ca.Function("g", [tr.nlp["x"]], [tr.nlp["g"]])(tr.pack(XS, XC, lam, U))).ravel()
     defect = np.abs(g[:fil.n_state * d * K]).reshape(K, d, fil.n_state).max(axis=(0, 2))
     assert defect[-1] <= 1.5 * defect[:-1].max()
+    with pytest.raises(TypeError, match="guess_by_interval must be True or False"):
+        ocp.solve_problem(prob, col, guess_by_interval="yes")
     with pytest.raises(ValueError, match="piecewise controls"):
         ocp.interval_states(ocp.Collocation(K=4, control="fourier", harmonics=1).transcribe(prob),
                             np.zeros((1, 3)), X[0])
+
+
+def test_continuous_polynomial_control_has_no_jumps():
+    amp = 0.5
+    ref = ocp.sinusoid_performance(FIL, period=T, amplitude=amp)
+    prob = ocp.flagellum_problem(FIL, period=T, torque_bound=1.0, objective="power", min_thrust=ref["thrust"])
+    jumps = {}
+    for continuous in (False, True):
+        col = ocp.Collocation(K=6, degree=3, control="polynomial", continuous=continuous)
+        res = ocp.solve_problem(prob, col, guess_amplitude=amp, verify=False)
+        assert res.success
+        t_mesh = col.node_times(T)[0]
+        eps = 1e-9 * T
+        jumps[continuous] = np.max(np.abs(res.control(t_mesh + eps) - res.control(t_mesh - eps)))
+    assert jumps[True] < 1e-8 < jumps[False]  # the unconstrained polynomials do jump at the mesh points
+    with pytest.raises(ValueError, match="continuous=True applies to control='polynomial' only"):
+        ocp.Collocation(K=4, control="constant", continuous=True)
+    with pytest.raises(TypeError, match="continuous must be True or False"):
+        ocp.Collocation(K=4, control="polynomial", continuous=1)
