@@ -483,6 +483,28 @@ def _post_function(mech, QFx, QFy, QT, first):
 
 
 # ---------------------------------------------------------------------------------------------------- physics
+def active_moment_power(fil: Filament, tau, omega, alpha_dot=0.0):
+    """Power of the active moments: -sum_{i>=2} (w_i - w_{i-1}) tau_i, and -(w_1 - alpha_dot) tau_1 for a base
+    that is not free and not welded (sign convention of :mod:`nlink_casadi.model`).
+
+    Parameters
+    ----------
+    fil : Filament
+    tau : SX (N,)
+        Active moments.
+    omega : SX (N,)
+        Link rates thetadot_i: the model's, or any other expression of them (the optimal-control problems use
+        the collocation polynomial's rate, :attr:`ocp.OptimalControlProblem.power_from_rates`).
+    alpha_dot : SX scalar
+        Rate of a driven clamp angle (0 otherwise).
+    """
+    N = fil.N
+    power = -ca.dot(omega[1:N] - omega[0:N - 1], tau[1:N]) if N > 1 else ca.SX(0)
+    if fil.base != "free" and not fil.welded:
+        power = power - (omega[0] - alpha_dot) * tau[0]
+    return power
+
+
 def physics(mech: Mechanics, out: dict) -> dict:
     """Energy, dissipation, power and positions from the solved mechanics (``out`` from ``post(lam)``).
 
@@ -523,13 +545,9 @@ def physics(mech: Mechanics, out: dict) -> dict:
         power = ca.SX(0)
     # active moments and the driven clamp: P = -sum_{i>=2} (w_i - w_{i-1}) tau_i - (w_1 - alpha_dot) tau_1
     #                                          - alpha_dot m_1 (sign convention of nlink_casadi.model)
-    tau = mech.tau
-    if N > 1:
-        power += -ca.dot(omega[1:N] - omega[0:N - 1], tau[1:N])
+    alpha_dot = mech.alpha_dot if mech.alpha_dot is not None else ca.SX(0)
+    power += active_moment_power(fil, mech.tau, omega, alpha_dot)
     if fil.base != "free":
-        alpha_dot = mech.alpha_dot if mech.alpha_dot is not None else ca.SX(0)
-        if not fil.welded:
-            power += -(omega[0] - alpha_dot) * tau[0]
         power += -alpha_dot * moments[0]
         # a moving base point: the wall exerts -n_1 on link 1 at r_1
         power += -(out["nx"][0] * mech.base_velocity[0] + out["ny"][0] * mech.base_velocity[1])

@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from nlink_casadi import Filament, build_model
+from nlink_casadi.mechanics import active_moment_power
 
 __all__ = ["OptimalControlProblem", "depends_only_on"]
 
@@ -35,16 +36,6 @@ def _positive(name, value):
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
-
-
-def _active_power(filament, tau, omega):
-    """Power of the active moments for link rates ``omega`` (N,): -sum_{i>=2} (w_i - w_{i-1}) tau_i, and
-    -w_1 tau_1 for a pinned base (the sign convention of :func:`nlink_casadi.mechanics` energy outputs)."""
-    N = filament.N
-    power = -ca.dot(omega[1:N] - omega[0:N - 1], tau[1:N]) if N > 1 else ca.SX(0)
-    if filament.base == "pinned":
-        power = power - omega[0] * tau[0]
-    return power
 
 
 def depends_only_on(expr, syms) -> bool:
@@ -150,7 +141,8 @@ class OptimalControlProblem:
         self.points, self.energy, self.dissipation, self.power = (out[k] for k in ("points", "energy",
                                                                                     "dissipation", "power"))
         omega, rates = self.xdot[:N], self.Xdot[:N]
-        self.power_from_rates = self.power + _active_power(filament, tau, rates) - _active_power(filament, tau, omega)
+        self.power_from_rates = (self.power + active_moment_power(filament, tau, rates)
+                                 - active_moment_power(filament, tau, omega))
         self._integrals = []  # (symbol, path expression, possibly with Xdot)
         self._t0 = []
         self._tf = []

@@ -12,7 +12,7 @@ from nlink_casadi import Drive, linear_periodic_state, simulate
 
 from .lagrange import lagrange_basis, lagrange_poly
 
-__all__ = ["OCPResult", "Replay", "control_drive", "fourier_drive", "graded_gauss", "interval_states",
+__all__ = ["OCPResult", "Replay", "SolvedNLP", "control_drive", "fourier_drive", "graded_gauss", "interval_states",
            "periodic_motion", "periodic_state", "replay_levels"]
 
 
@@ -331,7 +331,30 @@ class Replay:
                 f"periodicity gap {self.periodicity_gap:.2e}; {q}")
 
 
-class OCPResult:
+class SolvedNLP:
+    """What the results of every transcription share: point values at the returned NLP point, IPOPT's counters
+    and the one-line summary.  A subclass sets ``point_symbol`` (the stacked point symbols its NLP orders its
+    point values by), ``status``, ``objective``, ``quantities``, ``stats`` and ``solve_time``."""
+
+    def _evaluate_point(self, expr, pv) -> float:
+        return float(ca.Function("pt", [self.point_symbol], [expr])(pv))
+
+    @property
+    def iterations(self) -> int:
+        return int(self.stats.get("iter_count", -1))
+
+    @property
+    def time_per_iteration(self) -> float:
+        """IPOPT's wall time per iteration [s]."""
+        return self.solve_time / max(self.iterations, 1)
+
+    def __repr__(self):
+        q = ", ".join(f"{k}={v:.6g}" for k, v in self.quantities.items())
+        return (f"{type(self).__name__}(status={self.status!r}, objective={self.objective:.8g}, {q}, "
+                f"iterations={self.iterations}, solve_time={self.solve_time:.3g}s)")
+
+
+class OCPResult(SolvedNLP):
     """Solution (or last iterate) of an optimal-control NLP.
 
     Attributes
@@ -390,23 +413,12 @@ class OCPResult:
         self.coefficients = transcribed.fourier_coefficients(self.w) if transcribed.colloc.control == "fourier" \
             else None
         self.t_start, self.t_coll, self.t_control = transcribed.colloc.node_times(self.problem.period)
+        self.point_symbol = transcribed.point_symbol
         pv = transcribed.point_values(self.w)
         self._point_values = pv
         self.objective = self._evaluate_point(self.problem.objective, pv)
         self.quantities = {k: self._evaluate_point(e, pv) for k, e in self.problem.quantities.items()}
 
-    def __repr__(self):
-        q = ", ".join(f"{k}={v:.6g}" for k, v in self.quantities.items())
-        return (f"OCPResult(status={self.status!r}, objective={self.objective:.8g}, {q}, "
-                f"iterations={self.stats.get('iter_count')}, solve_time={self.solve_time:.3g}s)")
-
-    @property
-    def iterations(self) -> int:
-        return int(self.stats.get("iter_count", -1))
-
-    def _evaluate_point(self, expr, pv):
-        psym = self.transcribed.point_symbol
-        return float(ca.Function("pt", [psym], [expr])(pv))
 
     def value(self, expr) -> float:
         """Value of a scalar expression of the problem's point symbols (integral, mean, at_t0, at_tf).

@@ -48,7 +48,7 @@ from nlink_casadi import validation as v
 
 from .problem import OptimalControlProblem, depends_only_on
 from .ready_made import REPLAY_TOL, THRUST_OBJECTIVE_SCALE, flagellum_problem
-from .result import fourier_drive, periodic_motion, periodic_state
+from .result import SolvedNLP, fourier_drive, periodic_motion, periodic_state
 from .transcription import IPOPT_DEFAULTS, Collocation
 
 __all__ = ["MultipleShooting", "ShootingNLP", "ShootingReplay", "ShootingResult", "optimize_flagellum_shooting",
@@ -545,7 +545,7 @@ class ShootingReplay:
                 f"{self.periodicity_gap:.2e}; {q}")
 
 
-class ShootingResult:
+class ShootingResult(SolvedNLP):
     """Solution (or last iterate) of a multiple-shooting NLP.
 
     Attributes
@@ -587,27 +587,11 @@ class ShootingResult:
         self.replay = None
         self.X_nodes, self.coefficients = nlp.unpack(self.w)
         self.t_nodes = nlp.t_nodes
+        self.point_symbol = nlp.point_symbol
         pv = nlp.point_values(self.w)
         self._pv = pv
-        self.objective = self._point(self.problem.objective, pv)
-        self.quantities = {k: self._point(e, pv) for k, e in self.problem.quantities.items()}
-
-    def _point(self, expr, pv):
-        return float(ca.Function("pt", [self.nlp.point_symbol], [expr])(pv))
-
-    def __repr__(self):
-        q = ", ".join(f"{k}={val:.6g}" for k, val in self.quantities.items())
-        return (f"ShootingResult(status={self.status!r}, objective={self.objective:.8g}, {q}, "
-                f"iterations={self.iterations}, solve_time={self.solve_time:.3g}s)")
-
-    @property
-    def iterations(self) -> int:
-        return int(self.stats.get("iter_count", -1))
-
-    @property
-    def time_per_iteration(self) -> float:
-        """IPOPT's wall time per iteration [s]."""
-        return self.solve_time / max(self.iterations, 1)
+        self.objective = self._evaluate_point(self.problem.objective, pv)
+        self.quantities = {k: self._evaluate_point(e, pv) for k, e in self.problem.quantities.items()}
 
     def control(self, t) -> np.ndarray:
         """Controls u(t), shape (n_t, n_u)."""
@@ -676,8 +660,8 @@ class ShootingResult:
                 fe = ca.Function("ends", [prob.X], [ca.vertcat(*[ca.vec(e) for _, e in terms])])
                 values.append(np.array(fe(X), dtype=float).ravel())
         pv = np.concatenate(values) if values else np.zeros(0)
-        obj = self._point(prob.objective, pv)
-        quantities = {k: self._point(e, pv) for k, e in prob.quantities.items()}
+        obj = self._evaluate_point(prob.objective, pv)
+        quantities = {k: self._evaluate_point(e, pv) for k, e in prob.quantities.items()}
         nodes = np.searchsorted(grid, self.t_nodes)
         Xn = self.X_nodes.copy()
         state_error = float(np.max(np.abs(Xs[nodes] - Xn)))
