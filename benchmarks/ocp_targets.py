@@ -12,7 +12,7 @@ and the thrust that a finite bandwidth costs (torque = a few odd harmonics, ``co
 smallest N; the free swimmer (``--swimmer``, N = 20, 40): minimum power for the displacement of a travelling wave
 of joint torques, beside the wave's dissipation and the small-amplitude theory (:func:`swimmer`).  Every optimum
 is printed with its CVODES replay (to the periodic state).  Times are single runs (wall clock) on this shared
-2-core machine with 1 BLAS thread and 1 OpenMP thread (SPRAL; MUMPS for the swimmer); "total" is the whole
+2-core machine with 1 BLAS thread and 1 OpenMP thread (SPRAL); "total" is the whole
 call: guess, NLP build, IPOPT, replay and any mesh refinement.
 
 Writes benchmarks/figures/ocp_targets.json and benchmarks/figures/ocp_targets.md (``--quick`` writes to
@@ -101,10 +101,11 @@ def flagellum(N, Sp, A, *, K, bandwidth=()):
 
 
 #: torque amplitudes of the reference travelling wave of the swimmer rows (E = L = 1): the minimum power is
-#: computed for the displacement of each; halving A divides D by 4 (small-amplitude check, see swimmer()).
-#: At N = 40 the waves of A = 0.2 and 0.25 (D = 3.5e-4, 5.5e-4) did not converge (IPOPT wandered off after
-#: 40-50 iterations; docs/optimal_control.md)
-SWIMMER_AMPLITUDES = (0.1, 0.05)
+#: computed for the displacement of each; D grows like A^2 and the optimum's excess over the small-amplitude
+#: theory like D (the check, see swimmer()).
+#: (With the jumping torques and the rotation equality of the earlier formulation, the waves of A = 0.2 and
+#: 0.25 at N = 40 did not converge; docs/optimal_control.md)
+SWIMMER_AMPLITUDES = (0.25, 0.1, 0.05)
 #: a shorter wall-time cap per solve for the swimmer (up to 1 + 3 refinement solves per row)
 SWIMMER_IPOPT = {"max_wall_time": 150.0}
 
@@ -130,8 +131,10 @@ def swimmer(N, *, K, period=1.0, amplitudes=SWIMMER_AMPLITUDES):
         wave = ocp.swimmer_sinusoid_performance(fil, period=period, amplitude=A)
         t_wave = time.perf_counter() - t0
         D = wave["displacement"]
-        res = ocp.optimize_swimmer(fil, period=period, K=K, control="polynomial", objective="power",
-                                   min_displacement=D, ipopt_options=SWIMMER_IPOPT)
+        # the defaults of the minimum power: continuous polynomial torques, SPRAL (spral_u = 1e-4), the net
+        # rotation bounded by 1e-6 rad per period (see ocp.swimmer_problem)
+        res = ocp.optimize_swimmer(fil, period=period, K=K, objective="power", min_displacement=D,
+                                   ipopt_options=SWIMMER_IPOPT)
         row = _row_common(res)
         theory = th["power_per_displacement"] * D
         row.update({"N": N, "period": period, "amplitude": A, "phase_lag": wave["phase_lag"],
@@ -140,6 +143,7 @@ def swimmer(N, *, K, period=1.0, amplitudes=SWIMMER_AMPLITUDES):
                     "theory_power": theory, "theory_time": t_th,
                     "theory_gap": float(th["singular_values"][2] / th["singular_values"][0]),
                     "objective_vs_theory": res.objective / theory - 1,
+                    "rotation": res.quantities.get("rotation"),
                     "power_replay": None if res.replay is None else res.replay.quantities["mean_power"],
                     "displacement_replay": None if res.replay is None else res.replay.quantities["displacement"]})
         print(f"swimmer N = {N}: wave A = {A:g} (lag 2 pi/N) displacement {D:.6g}, dissipation "
@@ -147,7 +151,8 @@ def swimmer(N, *, K, period=1.0, amplitudes=SWIMMER_AMPLITUDES):
               f"{res.status}, success {res.success}, K = {row['K']}, {row['iterations']} iterations, IPOPT "
               f"{row['ipopt_time']:.1f} s, total {row['total_time']:.1f} s; power {res.objective:.6g} "
               f"({row['objective_vs_theory']:+.2%} vs theory), replay {_fmt(row['replay'], '.6g')} (rel. diff "
-              f"{_fmt(row['rel_diff'], '.1e')}), displacement replay {_fmt(row['displacement_replay'], '.6g')}",
+              f"{_fmt(row['rel_diff'], '.1e')}), displacement replay {_fmt(row['displacement_replay'], '.6g')}, "
+              f"rotation per period {res.quantities['rotation']:.1e} rad",
               flush=True)
         rows.append(row)
     return rows
@@ -185,7 +190,8 @@ def markdown(results):
 def swimmer_markdown(rows):
     lines = ["| N | wave A | D | success | K | iterations | IPOPT (s) | total (s) | min power (collocation) | replay | "
              "rel. diff | wave's power | replay / wave | small-amplitude theory | collocation vs theory | "
-             "displacement replay / D |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "displacement replay / D | rotation (rad/period) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "wave_displacement" not in r:  # a row of the earlier format
             continue
@@ -195,7 +201,8 @@ def swimmer_markdown(rows):
                      f"{_fmt(p, '.5e')} | {_fmt(r['rel_diff'], '.1e')} | {r['wave_dissipation']:.5e} | "
                      f"{'-' if p is None else format(p / r['wave_dissipation'], '.4f')} | {r['theory_power']:.5e} | "
                      f"{r['objective_vs_theory']:+.2%} | "
-                     f"{'-' if d is None else format(d / r['wave_displacement'], '.6f')} |")
+                     f"{'-' if d is None else format(d / r['wave_displacement'], '.6f')} | "
+                     f"{_fmt(r.get('rotation'), '.1e')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -207,9 +214,9 @@ def main(argv=None):
     ap.add_argument("--torque-bound", type=float, default=1.0)
     ap.add_argument("--bandwidth", type=int, nargs="*", default=[1, 3, 5, 9])
     ap.add_argument("--swimmer", type=int, nargs="*", default=[20, 40], help="free-swimmer sizes N")
-    ap.add_argument("--swimmer-K", type=int, nargs="*", default=[20, 15],
-                    help="swimmer intervals, one per swimmer size (the last repeats); N = 40: K = 20 stalled where K = "
-                         "15 converged; N = 20: K = 15 left the replay 22 %% off (K = 20 then 40: 0.3 %%)")
+    ap.add_argument("--swimmer-K", type=int, nargs="*", default=[20],
+                    help="swimmer intervals, one per swimmer size (the last repeats); with continuous torques K = 20 "
+                         "and 30 at N = 40 agreed to 1.1e-5 and both with their replays to 6e-8")
     ap.add_argument("--quick", action="store_true", help="N = 10, 20, K = 12, harmonics 1 3: a smoke run")
     ap.add_argument("--out", default=None, help="output folder (default benchmarks/figures; --quick: a temp folder)")
     args = ap.parse_args(argv)

@@ -505,6 +505,63 @@ def active_moment_power(fil: Filament, tau, omega, alpha_dot=0.0):
     return power
 
 
+def _link_dissipation(mech: Mechanics, ux, uy, omega):
+    """Viscous dissipation of the links and the head without a background flow, from the link midpoint velocities
+    (ux, uy) and rates omega (SX columns (N,)): sum_i V_i . R_i V_i (eq. ``energie``)."""
+    dissipation = ca.sum1(mech.Rxx * ux * ux + 2 * mech.Rxy * ux * uy + mech.Ryy * uy * uy
+                          + mech.rot_res * omega**2)
+    if mech.fil.head is not None:
+        head, p = mech.fil.head, ca.vertcat(-mech.sin[0], mech.cos[0])
+        e = ca.vertcat(mech.cos[0], mech.sin[0])
+        Xi = head.drag_par * ca.mtimes(e, e.T) + head.drag_perp * ca.mtimes(p, p.T)
+        u_head = ca.vertcat(ux[0], uy[0]) - mech.head_offset * omega[0] * p
+        dissipation += ca.dot(u_head, ca.mtimes(Xi, u_head)) + head.rotational_drag * omega[0] ** 2
+    return dissipation
+
+
+def dissipation_from_rates(fil: Filament, X, rates):
+    """Viscous dissipation (eq. ``energie``) written with given state rates instead of the model's.
+
+    The link velocities follow from the rates by kinematics alone: the joint velocities are
+    v_1 = rdot_1 (0 for a pinned base), v_{i+1} = v_i + h w_i p_i, and link i's midpoint moves with
+    v_i + (h/2) w_i p_i (p_i the normal; eq. ``Ri``).  The quadratic form is the one of the model's dissipation, so
+    at the model's rate (``rates`` = xdot) both are equal; the optimal-control problems pass the collocation
+    polynomial's rate (:attr:`ocp.OptimalControlProblem.Xdot`), whose dependence on the states is O(K) instead of
+    the O(N^4) gain E/(c_perp h^4) of the model's rate.  No background flow (the optimal-control problems have
+    none).
+
+    Parameters
+    ----------
+    fil : Filament
+        ``base`` "pinned" or "free" (not a clamp).
+    X : SX (n_state,)
+        State.
+    rates : SX (n_state,)
+        State rates (thetadot_1..N, and rdot_1 for a free base).
+
+    Returns
+    -------
+    SX scalar
+    """
+    if fil.base not in ("pinned", "free"):
+        raise ValueError(f"dissipation_from_rates needs base 'pinned' or 'free', got {fil.base!r}")
+    mech = Mechanics(fil, X, {})
+    mech.build_links()
+    N, h = fil.N, fil.h
+    omega = rates[:N]
+    px, py = -mech.sin, mech.cos
+    if fil.base == "free":
+        vx, vy = rates[N], rates[N + 1]
+    else:
+        vx, vy = ca.SX(0), ca.SX(0)
+    ux, uy = ca.SX.zeros(N), ca.SX.zeros(N)
+    for i in range(N):
+        ux[i] = vx + (h / 2) * omega[i] * px[i]
+        uy[i] = vy + (h / 2) * omega[i] * py[i]
+        vx, vy = vx + h * omega[i] * px[i], vy + h * omega[i] * py[i]
+    return _link_dissipation(mech, ux, uy, omega)
+
+
 def physics(mech: Mechanics, out: dict) -> dict:
     """Energy, dissipation, power and positions from the solved mechanics (``out`` from ``post(lam)``).
 
@@ -541,7 +598,7 @@ def physics(mech: Mechanics, out: dict) -> dict:
         power = ca.sum1(-((mech.Rxx * dux + mech.Rxy * duy) * wx + (mech.Rxy * dux + mech.Ryy * duy) * wy)
                         - rot_res * dw * mech.omega_flow + strain_term)
     else:
-        dissipation = ca.sum1(drag_form(ux, uy) + rot_res * omega**2)
+        dissipation = _link_dissipation(mech, ux, uy, omega)
         power = ca.SX(0)
     # active moments and the driven clamp: P = -sum_{i>=2} (w_i - w_{i-1}) tau_i - (w_1 - alpha_dot) tau_1
     #                                          - alpha_dot m_1 (sign convention of nlink_casadi.model)
@@ -573,8 +630,6 @@ def physics(mech: Mechanics, out: dict) -> dict:
             du, dw = u_head - w, omega[0] - Omega
             dissipation += ca.dot(du, ca.mtimes(Xi, du)) + head.rotational_drag * dw**2
             power += -ca.dot(ca.mtimes(Xi, du), w) - head.rotational_drag * dw * Omega
-        else:
-            dissipation += ca.dot(u_head, ca.mtimes(Xi, u_head)) + head.rotational_drag * omega[0] ** 2
         if "head_moment" in inputs:
             mu, B = inputs["head_moment"], inputs["field"]
             power += (mu[0] * _skew_dot(e, B) + mu[1] * _skew_dot(p, B)) * omega[0]

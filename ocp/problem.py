@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from nlink_casadi import Filament, build_model
-from nlink_casadi.mechanics import active_moment_power
+from nlink_casadi.mechanics import active_moment_power, dissipation_from_rates
 
 __all__ = ["OptimalControlProblem", "depends_only_on"]
 
@@ -88,6 +88,10 @@ class OptimalControlProblem:
         ``power`` with the active moments' part written with ``Xdot`` instead of ``xdot`` (loads keep the
         model's expression).  The minimum-power problems integrate this form (see
         :func:`ocp.flagellum_problem`).
+    dissipation_from_rates : SX scalar
+        ``dissipation`` with the link velocities written with ``Xdot`` (kinematics alone,
+        :func:`nlink_casadi.mechanics.dissipation_from_rates`).  The minimum-dissipation swimmer integrates this
+        form (see :func:`ocp.swimmer_problem`).
     """
 
     def __init__(self, filament: Filament, *, period: float, controls=(1,)):
@@ -143,6 +147,7 @@ class OptimalControlProblem:
         omega, rates = self.xdot[:N], self.Xdot[:N]
         self.power_from_rates = (self.power + active_moment_power(filament, tau, rates)
                                  - active_moment_power(filament, tau, omega))
+        self.dissipation_from_rates = dissipation_from_rates(filament, self.X, self.Xdot)
         self._integrals = []  # (symbol, path expression, possibly with Xdot)
         self._t0 = []
         self._tf = []

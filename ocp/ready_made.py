@@ -260,6 +260,16 @@ def flagellum_problem(filament: Filament, *, period, torque_bound, joint_torque_
         Mean power <= power_bound.
     objective : {"thrust", "power"}
         Maximise the thrust, or minimise the mean power subject to thrust >= ``min_thrust``.
+    rotation_tol : float, optional
+        Bound on the net rotation per period [rad] (>= 0; 0 imposes theta_1(T) = theta_1(0) as an equality).
+        Default: 1e-6 for ``objective="power"``, 0 for the displacement.  The net rotation is odd in the stroke
+        (the mirror image of a stroke turns the other way), so at a mirror-symmetric stroke, such as the
+        minimum-power travelling wave, it vanishes with a gradient of the order of the amplitude squared: as an
+        equality it made the constraint Jacobian nearly rank-deficient (smallest singular value 5e-6 against
+        3e4 at N = 10) and IPOPT failed at N = 40 (error in step computation at the optimum's value); the
+        inequality is inactive at the minimum-power optimum (the quantity ``rotation`` reports it).  The
+        maximum displacement does use a turning allowance (N = 3: displacement +0.5 % with 1e-3 rad per
+        period, the bound active), so there the default is the equality: a swimmer that goes straight.
     phase_condition : bool, default True
         Fix the time-shift symmetry of the periodic problem (every time-shifted solution is equally good, a
         flat direction) by requiring int_0^T tau_1 sin(2 pi t / T) dt = 0 (tau_1 is even about t = 0 in its
@@ -656,11 +666,12 @@ def _consistent_guess(prob, tr, drive, *, by_interval=False):
 
 # -- free swimmer ----------------------------------------------------------------------------------
 def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_bound=None, objective="displacement",
-                    min_displacement=None, phase_condition=True) -> OptimalControlProblem:
+                    min_displacement=None, phase_condition=True, rotation_tol=None) -> OptimalControlProblem:
     """Periodic stroke of a free N-link swimmer driven by the joint moments tau_2..tau_N.
 
-    Periodicity: theta(T) = theta(0) (the shape and the orientation return; the swimmer translates by
-    r_1(T) - r_1(0)), with r_1(0) = 0.  The displacement is its x component (the optimum swims along +x).
+    Periodicity: the joint angles return, theta_i(T) - theta_{i-1}(T) = theta_i(0) - theta_{i-1}(0), and the net
+    rotation per period |theta_1(T) - theta_1(0)| <= ``rotation_tol``; the swimmer translates by r_1(T) - r_1(0),
+    with r_1(0) = 0.  The displacement is its x component (the optimum swims along +x).
 
     Parameters
     ----------
@@ -689,8 +700,8 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     Returns
     -------
     OptimalControlProblem
-        Quantities ``displacement``, ``lateral_displacement`` [length per period], ``mean_power`` and
-        ``mean_dissipation`` [energy / time].
+        Quantities ``displacement``, ``lateral_displacement`` [length per period], ``rotation`` [rad per period],
+        ``mean_power`` and ``mean_dissipation`` [energy / time].
     """
     _require(filament, "free")
     N = filament.N
@@ -700,6 +711,11 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     amax = _bound("angle_bound", angle_bound, allow_none=True)
     if objective not in ("displacement", "power"):
         raise ValueError(f"objective must be 'displacement' or 'power', got {objective!r}")
+    if rotation_tol is None:
+        rotation_tol = 1e-6 if objective == "power" else 0.0
+    if isinstance(rotation_tol, bool) or not isinstance(rotation_tol, numbers.Real) or not 0 <= rotation_tol < math.inf:
+        raise ValueError(f"rotation_tol must be a finite number >= 0 [rad per period], got {rotation_tol!r}")
+    rotation_tol = float(rotation_tol)
     if objective == "displacement" and A is None and amax is None:
         raise ValueError("objective='displacement' needs torque_bound or angle_bound (else it is unbounded)")
     if objective == "power":
@@ -714,7 +730,14 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
             prob.subject_to(-A <= (prob.u[c] <= A))
     if amax is not None:
         prob.subject_to(-amax <= (theta[1:] - theta[:-1] <= amax))
-    prob.subject_to(prob.at_tf(theta) == prob.at_t0(theta))
+    # periodicity: the shape returns (joint angles), and the net rotation per period is bounded (see rotation_tol)
+    joint_angles = theta[1:] - theta[:-1]
+    prob.subject_to(prob.at_tf(joint_angles) == prob.at_t0(joint_angles))
+    rotation = prob.define("rotation", prob.at_tf(theta[0]) - prob.at_t0(theta[0]))
+    if rotation_tol == 0:
+        prob.subject_to(rotation == 0)
+    else:
+        prob.subject_to(-rotation_tol <= (rotation <= rotation_tol))
     prob.phase_condition = bool(phase_condition)
     if phase_condition:  # time-shift gauge: the middle joint angle has no sin(omega t) Fourier component
         m = N // 2
@@ -725,7 +748,10 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
     disp = prob.define("displacement", rT[0] - r0[0])
     prob.define("lateral_displacement", rT[1] - r0[1])
     prob.define("mean_power", prob.mean(prob.power))
-    dissipation = prob.define("mean_dissipation", prob.mean(prob.dissipation))
+    # minimised: the dissipation with the link velocities from the state polynomial's rate (prob.Xdot), equal to
+    # the model's at the collocation points; the model's rate has an O(N^4) gain (see OptimalControlProblem)
+    dissipation = prob.define("mean_dissipation", prob.mean(
+        prob.dissipation_from_rates if objective == "power" else prob.dissipation))
     if objective == "displacement":
         prob.maximize(disp)
     else:
@@ -906,9 +932,9 @@ def swimmer_linear_drive(filament: Filament, *, period, displacement, theory=Non
 
 
 def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bound=None, K=20, degree=3,
-                     scheme="legendre", control="constant", harmonics=None, continuous=False,
+                     scheme="legendre", control=None, harmonics=None, continuous=None,
                      objective="displacement", min_displacement=None, guess=None, guess_amplitude=None,
-                     phase_lag=None, wavelength=None,
+                     phase_lag=None, wavelength=None, rotation_tol=None,
                      initial_guess=None, ipopt_options=None, objective_scale=None, replay_tol=REPLAY_TOL,
                      max_refinements=3, verify=True, progress=None, iteration=None):
     """Optimal stroke of a free N-link swimmer (see :func:`swimmer_problem`).
@@ -922,13 +948,26 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     state, rotated to swim along +x (:func:`_consistent_guess`).
 
     ``K``, ``degree``, ``scheme``, ``control``, ``harmonics``, ``continuous``: the
-    :class:`~ocp.transcription.Collocation`;
+    :class:`~ocp.transcription.Collocation`; defaults: for ``objective="power"`` continuous polynomial torques
+    (``control="polynomial"``, ``continuous=True``), for the displacement piecewise-constant ones (its optimum
+    is bang-bang);
     ``objective_scale``, ``replay_tol``, ``max_refinements``, ``verify``, ``progress``, ``iteration``: as in
     :func:`solve_problem`.
 
-    IPOPT: the monotone barrier, MUMPS and no stop at the "acceptable level" (``acceptable_iter`` 0) unless
-    ``ipopt_options`` say otherwise.  At N = 40 (10.5k variables)
-    SPRAL took 8 s per iteration for this problem, MUMPS 1.3 s (SPRAL stays the default of the pinned flagellum).
+    ``rotation_tol``: :func:`swimmer_problem`.
+
+    For the minimum-power stroke at N = 20-40 use continuous polynomial torques (``control="polynomial",
+    continuous=True``): piecewise polynomials that jump at the mesh points make the stiff filament relax after
+    each jump, work that the collocation does not see (N = 40, K = 30, wave A = 0.1: the jumping optimum replayed
+    20 % above its collocation value, 0.6 % after a refinement to K = 60; the continuous one agreed with its
+    replay to 5e-8 without refinement).
+
+    IPOPT: the monotone barrier and no stop at the "acceptable level" (``acceptable_iter`` 0); for
+    ``objective="power"`` SPRAL with the pivot threshold ``spral_u`` = :data:`POWER_SPRAL_PIVOT_TOL`, for the
+    displacement MUMPS, unless ``ipopt_options`` say otherwise.  Minimum power at N = 40 (K = 30, continuous
+    torques): MUMPS (4.6 s per iteration) misjudged the KKT matrix's inertia at every iteration, regularised the
+    Hessian by 0.1-1 and crept (not converged in 200 s; with ``mumps_pivtol`` 1e-3, 24 iterations at five times
+    the cost); SPRAL with ``spral_u`` = 1e-4 converged in 3-14 iterations of 7-15 s.
 
     Returns
     -------
@@ -936,7 +975,11 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
         ``quantities``: ``displacement``, ``lateral_displacement``, ``mean_power``, ``mean_dissipation``.
     """
     prob = swimmer_problem(filament, period=period, torque_bound=torque_bound, angle_bound=angle_bound,
-                           objective=objective, min_displacement=min_displacement)
+                           objective=objective, min_displacement=min_displacement, rotation_tol=rotation_tol)
+    if control is None:
+        control = "polynomial" if objective == "power" else "constant"
+    if continuous is None:
+        continuous = control == "polynomial" and objective == "power"
     colloc = Collocation(K=K, degree=degree, scheme=scheme, control=control, harmonics=harmonics,
                          continuous=continuous)
     if guess is None:
@@ -959,7 +1002,9 @@ def optimize_swimmer(filament: Filament, *, period, torque_bound=None, angle_bou
     # acceptable_iter 0: never stop at IPOPT's acceptable level (which solve_problem counts as a failure) but go on
     # to the tolerance: at N = 40, D = 2.2e-5 the "acceptable" stop came after 42 iterations, the converged
     # optimum after 63
-    opts = {"mu_strategy": "monotone", "linear_solver": "mumps", "acceptable_iter": 0, **(ipopt_options or {})}
+    solver = {"linear_solver": "spral", "spral_u": POWER_SPRAL_PIVOT_TOL} if objective == "power" else \
+        {"linear_solver": "mumps"}
+    opts = {"mu_strategy": "monotone", "acceptable_iter": 0, **solver, **(ipopt_options or {})}
     return solve_problem(prob, colloc, initial_guess=initial_guess, ipopt_options=opts, guess_drive=drive,
                          objective_scale=objective_scale, replay_tol=replay_tol, max_refinements=max_refinements,
                          verify=verify, progress=progress, iteration=iteration)

@@ -115,3 +115,36 @@ def test_power_identity_holds_at_any_state_at_large_N(N, base):
     xdot, grad_E, D, P = (np.array(v, dtype=float).ravel() for v in f(X, tau, lam_v))
     assert np.max(np.abs(np.array(res(X, tau, lam_v)[0]))) < 1e-8 * np.max(np.abs(np.array(r0)))
     assert grad_E @ xdot + D[0] == pytest.approx(P[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("N, base, head", [(7, "free", False), (7, "pinned", False), (7, "free", True),
+                                           (40, "free", False)])
+def test_dissipation_from_rates_is_the_models_dissipation(N, base, head):
+    # nlink_casadi.mechanics.dissipation_from_rates rebuilds the link velocities from the state rates by
+    # kinematics alone (joint velocities v_{i+1} = v_i + h w_i p_i); the model's dissipation takes them from the
+    # contact forces through each link's mobility.  At the model's own rate both are the same number.
+    import casadi as ca
+
+    from nlink_casadi.mechanics import dissipation_from_rates
+
+    kw = {"head": nc.Head(radius=0.1, drag_par=1.3, drag_perp=1.7, rotational_drag=0.05)} if head else {}
+    fil = nc.Filament(N, base=base, **kw)
+    fn = nc.build_model(fil, actuated=True).implicit
+    rng = np.random.default_rng(2)
+    X = np.concatenate([0.3 * np.sin(0.7 * np.arange(N)), np.zeros(fil.n_state - N)])
+    X = X + 0.05 * rng.standard_normal(fil.n_state)
+    tau = 0.5 * rng.standard_normal(N)
+    Xs, taus, rates = ca.SX.sym("X", fil.n_state), ca.SX.sym("tau", N), ca.SX.sym("rates", fil.n_state)
+    lam = ca.SX.sym("lam", fn.size1_in(fn.n_in() - 1))
+    out = dict(zip(fn.name_out(), fn(Xs, taus, lam)))
+    res = ca.Function("res", [Xs, taus, lam], [out["residual"], ca.jacobian(out["residual"], lam)])
+    r0, J0 = res(X, tau, np.zeros(lam.numel()))
+    lam_v = -np.linalg.solve(np.array(J0), np.array(r0).ravel())
+    f = ca.Function("f", [Xs, taus, lam], [out["xdot"], out["dissipation"]])
+    xdot, D = (np.array(v, dtype=float).ravel() for v in f(X, tau, lam_v))
+    g = ca.Function("g", [Xs, rates], [dissipation_from_rates(fil, Xs, rates)])
+    assert float(g(X, xdot)) == pytest.approx(D[0], rel=1e-12)
+    # a quadratic form in the rates: another rate gives another value (the check can fail)
+    assert float(g(X, 1.1 * xdot)) == pytest.approx(1.21 * D[0], rel=1e-12)
+    with pytest.raises(ValueError, match="base"):
+        dissipation_from_rates(nc.Filament(4, base="clamped"), ca.SX.sym("X", 4), ca.SX.sym("r", 4))

@@ -53,8 +53,9 @@ def test_small_amplitude_theory_matches_cvodes(theory):
 @pytest.fixture(scope="module")
 def min_power(wave):
     D = wave["displacement"]
-    return {f: ocp.optimize_swimmer(FIL, period=T, objective="power", min_displacement=f * D, K=10,
-                                    control="polynomial") for f in (1.0, 0.25)}
+    # the defaults for the minimum power: continuous polynomial torques, SPRAL
+    return {f: ocp.optimize_swimmer(FIL, period=T, objective="power", min_displacement=f * D, K=10)
+            for f in (1.0, 0.25)}
 
 
 def test_min_power_agrees_with_replay_and_beats_the_wave(min_power, wave):
@@ -67,6 +68,44 @@ def test_min_power_agrees_with_replay_and_beats_the_wave(min_power, wave):
     assert rep.objective < wave["mean_dissipation"]
     # mean power of the moments and mean dissipation agree on the periodic replay
     assert rep.quantities["mean_power"] == pytest.approx(rep.objective, rel=1e-3)
+    # continuous torques: no jump for the stiff filament to relax after, so the first mesh is already confirmed
+    # by its replay (measured 1.6e-6; the jumping polynomials of the same mesh replay 16 % off, see below)
+    assert len(res.refinements) == 1 and rep.objective_rel_diff < 1e-4
+
+
+def test_min_power_objective_is_the_dissipation_and_does_not_turn(min_power):
+    # the NLP minimises the dissipation written with the state polynomial's rate (kinematics); at the optimum it
+    # must equal the model's dissipation (link velocities from the contact forces), integrated the same way
+    for res in min_power.values():
+        prob = res.problem
+        assert res.value(prob.mean(prob.dissipation)) == pytest.approx(res.objective, rel=1e-6)
+        # the net-rotation bound (1e-6 rad per period) is inactive: the stroke is mirror-symmetric
+        assert abs(res.quantities["rotation"]) < 1e-2 * 1e-6
+
+
+def test_jumping_torques_are_refuted_by_the_replay(wave):
+    # piecewise polynomials free to jump at the mesh points: after each jump the stiff filament relaxes within
+    # c_perp h^4 / (48 E), dissipating work the collocation does not see; the replay catches it
+    res = ocp.optimize_swimmer(FIL, period=T, objective="power", min_displacement=wave["displacement"], K=10,
+                               control="polynomial", continuous=False, max_refinements=0)
+    assert res.status == "Solve_Succeeded"
+    assert not res.success
+    assert res.replay.objective_rel_diff > 0.05  # measured 0.157
+    assert "differ" in res.message
+
+
+def test_min_power_at_N_20_agrees_with_replay_and_theory():
+    # N = 20, the travelling wave of amplitude 0.1 (E = L = 1): the continuous minimum-power stroke, its replay,
+    # and the small-amplitude theory of the same model (measured: 3 iterations, replay 5e-9, +0.165 %)
+    fil = nc.Filament(20, base="free")
+    wave20 = ocp.swimmer_sinusoid_performance(fil, period=T, amplitude=0.1)
+    th = ocp.swimmer_small_amplitude(fil, period=T)
+    res = ocp.optimize_swimmer(fil, period=T, objective="power", min_displacement=wave20["displacement"], K=20)
+    assert res.success, res.message
+    assert res.replay.objective_rel_diff < 1e-4
+    excess = res.objective / (th["power_per_displacement"] * wave20["displacement"]) - 1
+    assert 0 < excess < 0.005
+    assert res.replay.objective < 0.25 * wave20["mean_dissipation"]
 
 
 def test_min_power_tends_to_the_small_amplitude_optimum(min_power, wave, theory):
@@ -102,6 +141,9 @@ def test_travelling_wave_lag_and_bad_inputs():
                              wavelength=1.0)
     with pytest.raises(ValueError, match="min_displacement"):
         ocp.swimmer_problem(FIL, period=T, objective="power", min_displacement=-1e-3)
+    for bad in (-1e-6, float("inf"), "small", True):
+        with pytest.raises(ValueError, match="rotation_tol"):
+            ocp.swimmer_problem(FIL, period=T, objective="power", min_displacement=1e-3, rotation_tol=bad)
     with pytest.raises(ValueError, match="displacement"):
         ocp.swimmer_linear_drive(FIL, period=T, displacement=0.0)
     with pytest.raises(ValueError, match="base='free'"):
