@@ -147,7 +147,7 @@ class OptimalControlProblem:
         omega, rates = self.xdot[:N], self.Xdot[:N]
         self.power_from_rates = (self.power + active_moment_power(filament, tau, rates)
                                  - active_moment_power(filament, tau, omega))
-        self.dissipation_from_rates = dissipation_from_rates(filament, self.X, self.Xdot)
+        self._dissipation_from_rates = None  # built on first use (dissipation_from_rates)
         self._integrals = []  # (symbol, path expression, possibly with Xdot)
         self._t0 = []
         self._tf = []
@@ -157,6 +157,14 @@ class OptimalControlProblem:
         self._sense = None
         self.quantities = {}
         self._lam_solver = None
+
+    @property
+    def dissipation_from_rates(self):
+        """The dissipation with the link velocities from :attr:`Xdot` (see the class docstring), built on first use
+        and cached."""
+        if self._dissipation_from_rates is None:
+            self._dissipation_from_rates = dissipation_from_rates(self.filament, self.X, self.Xdot)
+        return self._dissipation_from_rates
 
     # -- point values --------------------------------------------------------------
     @property

@@ -237,3 +237,21 @@ def test_continuous_polynomial_control_has_no_jumps():
         ocp.Collocation(K=4, control="constant", continuous=True)
     with pytest.raises(TypeError, match="continuous must be True or False"):
         ocp.Collocation(K=4, control="polynomial", continuous=1)
+
+
+def test_contact_forces_solve_the_residual():
+    # every row of contact_forces solves S(X) lam = b(X, tau) of the model's residual, and a point alone gives
+    # the same row as among many
+    fil = nc.Filament(12, base="pinned")
+    prob = ocp.flagellum_problem(fil, period=1.0, torque_bound=1.0)
+    rng = np.random.default_rng(3)
+    n = 293
+    X = 0.4 * rng.standard_normal((n, fil.n_state))
+    U = rng.standard_normal((n, prob.u.numel()))
+    lam = prob.contact_forces(X, U)
+    assert lam.shape == (n, prob.n_lam)
+    res = ca.Function("r", [prob.X, prob.u, prob.lam], [prob.residual])
+    r = np.array(res.map(n)(X.T, U.T, lam.T))
+    r0 = np.array(res.map(n)(X.T, U.T, np.zeros((prob.n_lam, n))))
+    assert np.max(np.abs(r)) < 1e-12 * np.max(np.abs(r0))
+    assert np.allclose(prob.contact_forces(X[-1:], U[-1:])[0], lam[-1], rtol=1e-12, atol=0)
