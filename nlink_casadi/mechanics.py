@@ -506,17 +506,21 @@ def active_moment_power(fil: Filament, tau, omega, alpha_dot=0.0):
 
 
 def _link_dissipation(mech: Mechanics, ux, uy, omega):
-    """Viscous dissipation of the links and the head without a background flow, from the link midpoint velocities
-    (ux, uy) and rates omega (SX columns (N,)): sum_i V_i . R_i V_i (eq. ``energie``)."""
-    dissipation = ca.sum1(mech.Rxx * ux * ux + 2 * mech.Rxy * ux * uy + mech.Ryy * uy * uy
-                          + mech.rot_res * omega**2)
-    if mech.fil.head is not None:
-        head, p = mech.fil.head, ca.vertcat(-mech.sin[0], mech.cos[0])
-        e = ca.vertcat(mech.cos[0], mech.sin[0])
-        Xi = head.drag_par * ca.mtimes(e, e.T) + head.drag_perp * ca.mtimes(p, p.T)
-        u_head = ca.vertcat(ux[0], uy[0]) - mech.head_offset * omega[0] * p
-        dissipation += ca.dot(u_head, ca.mtimes(Xi, u_head)) + head.rotational_drag * omega[0] ** 2
-    return dissipation
+    """Viscous dissipation of the links, sum_i V_i . R_i V_i (eq. ``energie``), from the link midpoint velocities
+    (ux, uy) and rates omega relative to the fluid (SX columns (N,)); without a head."""
+    return ca.sum1(mech.Rxx * ux * ux + 2 * mech.Rxy * ux * uy + mech.Ryy * uy * uy + mech.rot_res * omega**2)
+
+
+def _head_drag(mech: Mechanics):
+    """The head's translational drag matrix Xi (2, 2) and the normal p_1 of link 1."""
+    head = mech.fil.head
+    e, p = ca.vertcat(mech.cos[0], mech.sin[0]), ca.vertcat(-mech.sin[0], mech.cos[0])
+    return head.drag_par * ca.mtimes(e, e.T) + head.drag_perp * ca.mtimes(p, p.T), p
+
+
+def _head_dissipation(mech: Mechanics, Xi, du, dw):
+    """The head's dissipation du . Xi du + zeta dw^2 at velocity du and rate dw relative to the fluid."""
+    return ca.dot(du, ca.mtimes(Xi, du)) + mech.fil.head.rotational_drag * dw**2
 
 
 def dissipation_from_rates(fil: Filament, X, rates):
@@ -554,12 +558,16 @@ def dissipation_from_rates(fil: Filament, X, rates):
         vx, vy = rates[N], rates[N + 1]
     else:
         vx, vy = ca.SX(0), ca.SX(0)
-    ux, uy = ca.SX.zeros(N), ca.SX.zeros(N)
-    for i in range(N):
-        ux[i] = vx + (h / 2) * omega[i] * px[i]
-        uy[i] = vy + (h / 2) * omega[i] * py[i]
-        vx, vy = vx + h * omega[i] * px[i], vy + h * omega[i] * py[i]
-    return _link_dissipation(mech, ux, uy, omega)
+    # joint velocities v_1..v_N (the time derivative of eq. Ri), then the midpoints
+    jvx = vx + h * ca.vertcat(0, ca.cumsum(omega * px))[:N]
+    jvy = vy + h * ca.vertcat(0, ca.cumsum(omega * py))[:N]
+    ux, uy = jvx + (h / 2) * omega * px, jvy + (h / 2) * omega * py
+    dissipation = _link_dissipation(mech, ux, uy, omega)
+    if fil.head is not None:
+        Xi, p = _head_drag(mech)
+        u_head = ca.vertcat(ux[0], uy[0]) - mech.head_offset * omega[0] * p
+        dissipation += _head_dissipation(mech, Xi, u_head, omega[0])
+    return dissipation
 
 
 def physics(mech: Mechanics, out: dict) -> dict:
@@ -585,15 +593,11 @@ def physics(mech: Mechanics, out: dict) -> dict:
         energy += E / h * (theta[0] - inputs["alpha"]) ** 2
     ux, uy, omega, moments = out["ux"], out["uy"], out["omega"], out["moments"]
     rot_res = mech.rot_res
-
-    def drag_form(vx, vy):  # v . (-h C) v per link
-        return mech.Rxx * vx * vx + 2 * mech.Rxy * vx * vy + mech.Ryy * vy * vy
-
     if mech.has_flow:
         wx, wy = mech.flow_at(mech.midx, mech.midy)
         dux, duy, dw = ux - wx, uy - wy, omega - mech.omega_flow
         strain_term = h**3 / 12 * fil.c_par * mech.strain**2
-        dissipation = ca.sum1(drag_form(dux, duy) + rot_res * dw**2 + strain_term)
+        dissipation = _link_dissipation(mech, dux, duy, dw) + ca.sum1(strain_term)
         # power of the flow: integral of f . u over the link, f = C (rdot - u)
         power = ca.sum1(-((mech.Rxx * dux + mech.Rxy * duy) * wx + (mech.Rxy * dux + mech.Ryy * duy) * wy)
                         - rot_res * dw * mech.omega_flow + strain_term)
@@ -620,16 +624,18 @@ def physics(mech: Mechanics, out: dict) -> dict:
     result = {}
     if fil.head is not None:
         head = fil.head
-        e, p = ca.vertcat(c[0], s[0]), ca.vertcat(px[0], py[0])
-        Xi = head.drag_par * ca.mtimes(e, e.T) + head.drag_perp * ca.mtimes(p, p.T)
+        e = ca.vertcat(c[0], s[0])
+        Xi, p = _head_drag(mech)
         u_head = ca.vertcat(ux[0], uy[0]) - mech.head_offset * omega[0] * p
         if mech.has_flow:
             hc = mech.head_centre()
             w = ca.vertcat(*mech.flow_at(hc[0], hc[1]))
             Omega = (mech.G[1, 0] - mech.G[0, 1]) / 2
             du, dw = u_head - w, omega[0] - Omega
-            dissipation += ca.dot(du, ca.mtimes(Xi, du)) + head.rotational_drag * dw**2
+            dissipation += _head_dissipation(mech, Xi, du, dw)
             power += -ca.dot(ca.mtimes(Xi, du), w) - head.rotational_drag * dw * Omega
+        else:
+            dissipation += _head_dissipation(mech, Xi, u_head, omega[0])
         if "head_moment" in inputs:
             mu, B = inputs["head_moment"], inputs["field"]
             power += (mu[0] * _skew_dot(e, B) + mu[1] * _skew_dot(p, B)) * omega[0]

@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from nlink_casadi import Drive, Filament, build_model, simulate
+from nlink_casadi import validation as v
 from nlink_casadi.actuation import base_torque
 
 from .problem import OptimalControlProblem
@@ -713,9 +714,7 @@ def swimmer_problem(filament: Filament, *, period, torque_bound=None, angle_boun
         raise ValueError(f"objective must be 'displacement' or 'power', got {objective!r}")
     if rotation_tol is None:
         rotation_tol = 1e-6 if objective == "power" else 0.0
-    if isinstance(rotation_tol, bool) or not isinstance(rotation_tol, numbers.Real) or not 0 <= rotation_tol < math.inf:
-        raise ValueError(f"rotation_tol must be a finite number >= 0 [rad per period], got {rotation_tol!r}")
-    rotation_tol = float(rotation_tol)
+    rotation_tol = v.nonnegative("rotation_tol", rotation_tol, unit="rad per period")
     if objective == "displacement" and A is None and amax is None:
         raise ValueError("objective='displacement' needs torque_bound or angle_bound (else it is unbounded)")
     if objective == "power":

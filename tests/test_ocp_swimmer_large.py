@@ -141,8 +141,8 @@ def test_travelling_wave_lag_and_bad_inputs():
                              wavelength=1.0)
     with pytest.raises(ValueError, match="min_displacement"):
         ocp.swimmer_problem(FIL, period=T, objective="power", min_displacement=-1e-3)
-    for bad in (-1e-6, float("inf"), "small", True):
-        with pytest.raises(ValueError, match="rotation_tol"):
+    for bad, error in ((-1e-6, ValueError), (float("inf"), ValueError), ("small", TypeError), (True, TypeError)):
+        with pytest.raises(error, match="rotation_tol"):
             ocp.swimmer_problem(FIL, period=T, objective="power", min_displacement=1e-3, rotation_tol=bad)
     with pytest.raises(ValueError, match="displacement"):
         ocp.swimmer_linear_drive(FIL, period=T, displacement=0.0)
